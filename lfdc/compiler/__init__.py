@@ -1,0 +1,1 @@
+"""Learning from demonstration: pixels in, task graph out."""

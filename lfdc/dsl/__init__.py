@@ -1,0 +1,1 @@
+"""The task-file language: typed models, YAML I/O and checks."""

@@ -1,0 +1,1 @@
+"""Execution: simulator, camera, planner, allocation and executor."""
