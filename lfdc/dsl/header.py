@@ -1,0 +1,32 @@
+"""Where a task came from: the source demonstration and the settings it was compiled with."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from lfdc.dsl.vocab import StrictModel
+
+Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+
+
+class SourceDemo(StrictModel):
+    """The demonstration video a task was compiled from (``null`` for hand-written tasks)."""
+
+    video: str
+    sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
+    fps: float = Field(gt=0)
+    frame_count: int = Field(ge=0)
+    image_size: tuple[int, int] = Field(description="(width, height) in pixels")
+    homography: Matrix3 = Field(description="pixel -> table metres")
+    camera_profile: str = "sim_overhead"
+
+
+class CompileSettings(StrictModel):
+    """Thresholds the compiler used, kept so a compile can be reproduced and explained."""
+
+    lfdc_version: str = "0.1.0"
+    contact_distance_m: float = Field(default=0.006, ge=0)
+    proximity_distance_m: float = Field(default=0.08, gt=0)
+    motion_speed_mps: float = Field(default=0.01, gt=0)
+    min_event_frames: int = Field(default=4, ge=1)
+    classifier: str | None = Field(default=None, description="segment classifier name@version")

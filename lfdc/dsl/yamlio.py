@@ -1,0 +1,355 @@
+"""YAML files as typed models, with every problem reported at its line and column.
+
+ruamel.yaml keeps the positions and comments of a document; pydantic checks it. This module
+joins the two: a pydantic error location such as ``('segments', 3, 'goal', 'radius_m')`` is
+walked down the ruamel tree to the node it names, so a message reads
+``task.yaml:41:7: segments[3].goal.radius_m: ...``. Scene files, task files and profiles all
+load through :func:`load_model`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import io
+import os
+import tempfile
+import types
+import typing
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TypeVar
+
+import pydantic
+from ruamel.yaml import YAML
+from ruamel.yaml.comments import CommentedMap, CommentedSeq
+from ruamel.yaml.error import MarkedYAMLError
+
+from lfdc.errors import FileFormatError
+
+ModelT = TypeVar("ModelT", bound=pydantic.BaseModel)
+Loc = tuple[int | str, ...]
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """One problem in a file, at a 1-based line and column."""
+
+    file: str
+    line: int
+    col: int
+    field: str
+    message: str
+
+    def __str__(self) -> str:
+        field = f" {self.field}:" if self.field else ""
+        return f"{self.file}:{self.line}:{self.col}:{field} {self.message}"
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "file": self.file,
+            "line": self.line,
+            "col": self.col,
+            "field": self.field,
+            "message": self.message,
+        }
+
+
+def format_loc(loc: Iterable[int | str]) -> str:
+    """``('segments', 3, 'skill')`` -> ``segments[3].skill``."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def _yaml() -> YAML:
+    yaml = YAML(typ="rt")
+    yaml.preserve_quotes = True
+    yaml.indent(mapping=2, sequence=4, offset=2)
+    yaml.width = 100
+    return yaml
+
+
+def parse_yaml_text(text: str, filename: str, error_cls: type[FileFormatError]) -> Any:
+    """Parse YAML text into ruamel's commented tree; syntax errors name their line."""
+    try:
+        return _yaml().load(text)
+    except MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        problem = exc.problem or exc.context or "invalid YAML"
+        raise error_cls(
+            [str(Diagnostic(filename, line, col, "", f"YAML syntax: {problem}"))]
+        ) from None
+    except Exception as exc:  # ruamel raises a few unmarked errors (e.g. bad tags)
+        raise error_cls([str(Diagnostic(filename, 1, 1, "", f"YAML syntax: {exc}"))]) from None
+
+
+def read_yaml(
+    path: str | os.PathLike[str], error_cls: type[FileFormatError] = FileFormatError
+) -> Any:
+    """Read a YAML file into ruamel's commented tree (comments and positions kept)."""
+    filename = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise error_cls([f"{filename}: no such file"]) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error_cls([f"{filename}: cannot read: {exc}"]) from None
+    return parse_yaml_text(text, filename, error_cls)
+
+
+def node_position(doc: Any, loc: Sequence[int | str]) -> tuple[int, int]:
+    """The 1-based (line, col) of the deepest node of ``doc`` that ``loc`` reaches.
+
+    Keys are reported at the key, list items at the item; a path that leaves the document
+    (a missing field) stops at the last node that exists.
+    """
+    line, col = 1, 1
+    node = doc
+    for part in loc:
+        if isinstance(node, CommentedMap) and part in node:
+            pos = node.lc.key(part) if hasattr(node.lc, "key") else None
+            if pos is None:
+                break
+            line, col = pos[0] + 1, pos[1] + 1
+            node = node[part]
+        elif isinstance(node, CommentedSeq) and isinstance(part, int) and 0 <= part < len(node):
+            pos = node.lc.item(part)
+            line, col = pos[0] + 1, pos[1] + 1
+            node = node[part]
+        else:
+            break
+    else:
+        return line, col
+    if isinstance(node, CommentedMap | CommentedSeq) and line == 1 and col == 1:
+        line, col = node.lc.line + 1, node.lc.col + 1
+    return line, col
+
+
+# --- pydantic error locations -> YAML paths ----------------------------------------------
+
+
+def _unwrap(annotation: Any) -> Any:
+    while typing.get_origin(annotation) is typing.Annotated:
+        annotation = typing.get_args(annotation)[0]
+    return annotation
+
+
+def _union_members(annotation: Any) -> tuple[Any, ...]:
+    origin = typing.get_origin(annotation)
+    if origin is typing.Union or origin is types.UnionType:
+        return tuple(_unwrap(a) for a in typing.get_args(annotation))
+    return (annotation,)
+
+
+def _tag_of(model: type[pydantic.BaseModel]) -> str | None:
+    field = model.model_fields.get("type")
+    if field is None:
+        return None
+    args = typing.get_args(field.annotation)
+    return args[0] if typing.get_origin(field.annotation) is typing.Literal and args else None
+
+
+def _walk(model: Any, loc: Loc) -> tuple[Loc, Any]:
+    """Follow ``loc`` through the model's annotations.
+
+    Returns the YAML path (``loc`` with the union tags that pydantic inserts removed) and the
+    model class whose fields the last key belongs to (for "did you mean" suggestions).
+    """
+    yaml_path: list[int | str] = []
+    current: Any = model
+    owner: Any = model if isinstance(model, type) else None
+    rest = list(loc)
+    while rest:
+        part = rest[0]
+        members = _union_members(_unwrap(current))
+        models = [m for m in members if isinstance(m, type) and issubclass(m, pydantic.BaseModel)]
+        if len(members) > 1 and isinstance(part, str):
+            tagged = [m for m in models if _tag_of(m) == part]
+            if tagged and not any(part in m.model_fields for m in models):
+                current = tagged[0]
+                rest.pop(0)
+                continue
+        if len(models) == 1 and len(members) > 1 and members != (models[0],):
+            current = models[0]  # Optional[Model]
+        origin = typing.get_origin(current)
+        if isinstance(current, type) and issubclass(current, pydantic.BaseModel):
+            owner = current
+            field = current.model_fields.get(str(part))
+            yaml_path.append(part)
+            rest.pop(0)
+            current = field.annotation if field else None
+        elif origin in (list, tuple, Sequence) and isinstance(part, int):
+            args = typing.get_args(current)
+            yaml_path.append(part)
+            rest.pop(0)
+            current = args[0] if args else None
+        elif origin is dict:
+            args = typing.get_args(current)
+            yaml_path.append(part)
+            rest.pop(0)
+            current = args[1] if len(args) == 2 else None
+        else:
+            yaml_path.extend(rest)
+            break
+    return tuple(yaml_path), owner
+
+
+def _suggest(word: str, options: Iterable[str]) -> str:
+    match = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
+    return f" (did you mean '{match[0]}'?)" if match else ""
+
+
+def did_you_mean(word: str, options: Iterable[str]) -> str:
+    """A ``" (did you mean 'x'?)"`` hint, or an empty string when nothing is close."""
+    return _suggest(word, options)
+
+
+def _message(err: Any, owner: Any, key: int | str | None) -> str:
+    kind = err["type"]
+    if kind == "extra_forbidden":
+        known = list(owner.model_fields) if owner is not None else []
+        return f"unknown key '{key}'{_suggest(str(key), known)}"
+    if kind == "missing":
+        return "required field is missing"
+    if kind == "union_tag_invalid":
+        ctx = err.get("ctx", {})
+        tags = [t.strip(" '") for t in str(ctx.get("expected_tags", "")).split(",")]
+        tag = ctx.get("tag", "")
+        return f"unknown type '{tag}', expected one of {', '.join(tags)}{_suggest(str(tag), tags)}"
+    if kind == "union_tag_not_found":
+        return f"missing the '{err.get('ctx', {}).get('discriminator', 'type').strip(chr(39))}' key"
+    msg = str(err["msg"])
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, ") :]
+    return msg
+
+
+def diagnostics_from_validation(
+    exc: pydantic.ValidationError, model: type[pydantic.BaseModel], doc: Any, filename: str
+) -> list[Diagnostic]:
+    """Turn every pydantic error into a positioned :class:`Diagnostic`."""
+    out: list[Diagnostic] = []
+    for err in exc.errors():
+        loc: Loc = tuple(err["loc"])
+        yaml_path, owner = _walk(model, loc)
+        # For a missing key, point at the mapping that lacks it.
+        at = yaml_path[:-1] if err["type"] == "missing" else yaml_path
+        line, col = node_position(doc, at)
+        key = yaml_path[-1] if yaml_path else None
+        out.append(
+            Diagnostic(filename, line, col, format_loc(yaml_path), _message(err, owner, key))
+        )
+    return sorted(set(out), key=lambda d: (d.line, d.col, d.field, d.message))
+
+
+def load_model(
+    path: str | os.PathLike[str],
+    model: type[ModelT],
+    error_cls: type[FileFormatError] = FileFormatError,
+) -> tuple[ModelT, Any]:
+    """Read and validate a YAML file; return the model and the ruamel document.
+
+    Raises ``error_cls`` with every problem, each at its line and column.
+    """
+    doc = read_yaml(path, error_cls)
+    return validate_document(doc, model, str(path), error_cls), doc
+
+
+def validate_document(
+    doc: Any, model: type[ModelT], filename: str, error_cls: type[FileFormatError] = FileFormatError
+) -> ModelT:
+    """Validate an already parsed document against ``model``."""
+    if doc is None:
+        raise error_cls([str(Diagnostic(filename, 1, 1, "", "file is empty"))])
+    if not isinstance(doc, dict):
+        raise error_cls([str(Diagnostic(filename, 1, 1, "", "top level must be a mapping"))])
+    try:
+        return model.model_validate(to_plain(doc))
+    except pydantic.ValidationError as exc:
+        raise error_cls(
+            [str(d) for d in diagnostics_from_validation(exc, model, doc, filename)]
+        ) from None
+
+
+def to_plain(node: Any) -> Any:
+    """ruamel's commented containers and scalars -> plain Python values."""
+    if isinstance(node, dict):
+        return {str(k): to_plain(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [to_plain(v) for v in node]
+    if isinstance(node, bool) or node is None:
+        return node
+    if isinstance(node, int):
+        return int(node)
+    if isinstance(node, float):
+        return float(node)
+    if isinstance(node, str):
+        return str(node)
+    return node
+
+
+# --- writing --------------------------------------------------------------------------------
+
+
+def dump_yaml_text(data: Any, header: str | None = None) -> str:
+    """Serialise a (commented) tree deterministically; ``header`` lines become comments."""
+    buf = io.StringIO()
+    if header:
+        for line in header.splitlines():
+            buf.write(f"# {line}\n" if line else "#\n")
+    _yaml().dump(data, buf)
+    return buf.getvalue()
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write through a temporary file in the same folder, then rename: never half a file."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Binary twin of :func:`atomic_write_text`."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def model_to_yaml_tree(model: pydantic.BaseModel) -> CommentedMap:
+    """A model as a commented tree, in field order, defaults left out, for writing."""
+    plain = model.model_dump(mode="json", exclude_defaults=True, by_alias=True)
+    return _to_commented(plain)
+
+
+def _to_commented(value: Any) -> Any:
+    if isinstance(value, dict):
+        out = CommentedMap()
+        for k, v in value.items():
+            out[k] = _to_commented(v)
+        return out
+    if isinstance(value, list):
+        seq = CommentedSeq(_to_commented(v) for v in value)
+        if value and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+            seq.fa.set_flow_style()
+        return seq
+    return value
