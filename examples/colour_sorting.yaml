@@ -33,53 +33,153 @@ keypoints:
   - {id: k_released_4, frame: 1560, time_s: 52.000, type: object_robot, event: end, participants: [pushers, item_4]}
 segments:
   # object 1: drive behind it, on the side away from its zone
-  - {id: s_approach_1, roles: [pushers], label: approach, skill: approach@1, start: k_start, end: k_contact_1,
-     goal: {type: contact, object: item_1, toward: zones, standoff_m: 0.03}}
-  - {id: s_contact_1, roles: [pushers], label: move_to_contact, skill: move_to_contact@1, start: k_start, end: k_contact_1,
-     goal: {type: contact, object: item_1, toward: zones}}
+  - id: s_approach_1
+    roles: [pushers]
+    label: approach
+    skill: approach@1
+    start: k_start
+    end: k_contact_1
+    goal: {type: contact, object: item_1, toward: zones, standoff_m: 0.03}
+  - id: s_contact_1
+    roles: [pushers]
+    label: move_to_contact
+    skill: move_to_contact@1
+    start: k_start
+    end: k_contact_1
+    goal: {type: contact, object: item_1, toward: zones}
   # push it into the zone of its colour
-  - {id: s_transport_1, roles: [pushers], label: transport, skill: transport@1, start: k_contact_1, end: k_sorted_1,
-     goal: {type: zone_by_attribute, object: item_1, attribute: colour, zones: zones}}
-  - {id: s_detach_1, roles: [pushers], label: detach, skill: detach@1, start: k_sorted_1, end: k_released_1,
-     goal: {type: clearance, reference: item_1, distance_m: 0.03}}
-  - {id: s_retreat_1, roles: [pushers], label: retreat, skill: retreat@1, start: k_released_1, end: k_released_1,
-     goal: {type: clearance, reference: item_1, distance_m: 0.08}}
+  - id: s_transport_1
+    roles: [pushers]
+    label: transport
+    skill: transport@1
+    start: k_contact_1
+    end: k_sorted_1
+    goal: {type: zone_by_attribute, object: item_1, attribute: colour, zones: zones}
+  - id: s_detach_1
+    roles: [pushers]
+    label: detach
+    skill: detach@1
+    start: k_sorted_1
+    end: k_released_1
+    goal: {type: clearance, reference: item_1, distance_m: 0.03}
+  - id: s_retreat_1
+    roles: [pushers]
+    label: retreat
+    skill: retreat@1
+    start: k_released_1
+    end: k_released_1
+    goal: {type: clearance, reference: item_1, distance_m: 0.08}
   # object 2: drive behind it, on the side away from its zone
-  - {id: s_approach_2, roles: [pushers], label: approach, skill: approach@1, start: k_released_1, end: k_contact_2,
-     goal: {type: contact, object: item_2, toward: zones, standoff_m: 0.03}}
-  - {id: s_contact_2, roles: [pushers], label: move_to_contact, skill: move_to_contact@1, start: k_released_1, end: k_contact_2,
-     goal: {type: contact, object: item_2, toward: zones}}
+  - id: s_approach_2
+    roles: [pushers]
+    label: approach
+    skill: approach@1
+    start: k_released_1
+    end: k_contact_2
+    goal: {type: contact, object: item_2, toward: zones, standoff_m: 0.03}
+  - id: s_contact_2
+    roles: [pushers]
+    label: move_to_contact
+    skill: move_to_contact@1
+    start: k_released_1
+    end: k_contact_2
+    goal: {type: contact, object: item_2, toward: zones}
   # push it into the zone of its colour
-  - {id: s_transport_2, roles: [pushers], label: transport, skill: transport@1, start: k_contact_2, end: k_sorted_2,
-     goal: {type: zone_by_attribute, object: item_2, attribute: colour, zones: zones}}
-  - {id: s_detach_2, roles: [pushers], label: detach, skill: detach@1, start: k_sorted_2, end: k_released_2,
-     goal: {type: clearance, reference: item_2, distance_m: 0.03}}
-  - {id: s_retreat_2, roles: [pushers], label: retreat, skill: retreat@1, start: k_released_2, end: k_released_2,
-     goal: {type: clearance, reference: item_2, distance_m: 0.08}}
+  - id: s_transport_2
+    roles: [pushers]
+    label: transport
+    skill: transport@1
+    start: k_contact_2
+    end: k_sorted_2
+    goal: {type: zone_by_attribute, object: item_2, attribute: colour, zones: zones}
+  - id: s_detach_2
+    roles: [pushers]
+    label: detach
+    skill: detach@1
+    start: k_sorted_2
+    end: k_released_2
+    goal: {type: clearance, reference: item_2, distance_m: 0.03}
+  - id: s_retreat_2
+    roles: [pushers]
+    label: retreat
+    skill: retreat@1
+    start: k_released_2
+    end: k_released_2
+    goal: {type: clearance, reference: item_2, distance_m: 0.08}
   # object 3: drive behind it, on the side away from its zone
-  - {id: s_approach_3, roles: [pushers], label: approach, skill: approach@1, start: k_released_2, end: k_contact_3,
-     goal: {type: contact, object: item_3, toward: zones, standoff_m: 0.03}}
-  - {id: s_contact_3, roles: [pushers], label: move_to_contact, skill: move_to_contact@1, start: k_released_2, end: k_contact_3,
-     goal: {type: contact, object: item_3, toward: zones}}
+  - id: s_approach_3
+    roles: [pushers]
+    label: approach
+    skill: approach@1
+    start: k_released_2
+    end: k_contact_3
+    goal: {type: contact, object: item_3, toward: zones, standoff_m: 0.03}
+  - id: s_contact_3
+    roles: [pushers]
+    label: move_to_contact
+    skill: move_to_contact@1
+    start: k_released_2
+    end: k_contact_3
+    goal: {type: contact, object: item_3, toward: zones}
   # push it into the zone of its colour
-  - {id: s_transport_3, roles: [pushers], label: transport, skill: transport@1, start: k_contact_3, end: k_sorted_3,
-     goal: {type: zone_by_attribute, object: item_3, attribute: colour, zones: zones}}
-  - {id: s_detach_3, roles: [pushers], label: detach, skill: detach@1, start: k_sorted_3, end: k_released_3,
-     goal: {type: clearance, reference: item_3, distance_m: 0.03}}
-  - {id: s_retreat_3, roles: [pushers], label: retreat, skill: retreat@1, start: k_released_3, end: k_released_3,
-     goal: {type: clearance, reference: item_3, distance_m: 0.08}}
+  - id: s_transport_3
+    roles: [pushers]
+    label: transport
+    skill: transport@1
+    start: k_contact_3
+    end: k_sorted_3
+    goal: {type: zone_by_attribute, object: item_3, attribute: colour, zones: zones}
+  - id: s_detach_3
+    roles: [pushers]
+    label: detach
+    skill: detach@1
+    start: k_sorted_3
+    end: k_released_3
+    goal: {type: clearance, reference: item_3, distance_m: 0.03}
+  - id: s_retreat_3
+    roles: [pushers]
+    label: retreat
+    skill: retreat@1
+    start: k_released_3
+    end: k_released_3
+    goal: {type: clearance, reference: item_3, distance_m: 0.08}
   # object 4: drive behind it, on the side away from its zone
-  - {id: s_approach_4, roles: [pushers], label: approach, skill: approach@1, start: k_released_3, end: k_contact_4,
-     goal: {type: contact, object: item_4, toward: zones, standoff_m: 0.03}}
-  - {id: s_contact_4, roles: [pushers], label: move_to_contact, skill: move_to_contact@1, start: k_released_3, end: k_contact_4,
-     goal: {type: contact, object: item_4, toward: zones}}
+  - id: s_approach_4
+    roles: [pushers]
+    label: approach
+    skill: approach@1
+    start: k_released_3
+    end: k_contact_4
+    goal: {type: contact, object: item_4, toward: zones, standoff_m: 0.03}
+  - id: s_contact_4
+    roles: [pushers]
+    label: move_to_contact
+    skill: move_to_contact@1
+    start: k_released_3
+    end: k_contact_4
+    goal: {type: contact, object: item_4, toward: zones}
   # push it into the zone of its colour
-  - {id: s_transport_4, roles: [pushers], label: transport, skill: transport@1, start: k_contact_4, end: k_sorted_4,
-     goal: {type: zone_by_attribute, object: item_4, attribute: colour, zones: zones}}
-  - {id: s_detach_4, roles: [pushers], label: detach, skill: detach@1, start: k_sorted_4, end: k_released_4,
-     goal: {type: clearance, reference: item_4, distance_m: 0.03}}
-  - {id: s_retreat_4, roles: [pushers], label: retreat, skill: retreat@1, start: k_released_4, end: k_released_4,
-     goal: {type: clearance, reference: item_4, distance_m: 0.08}}
+  - id: s_transport_4
+    roles: [pushers]
+    label: transport
+    skill: transport@1
+    start: k_contact_4
+    end: k_sorted_4
+    goal: {type: zone_by_attribute, object: item_4, attribute: colour, zones: zones}
+  - id: s_detach_4
+    roles: [pushers]
+    label: detach
+    skill: detach@1
+    start: k_sorted_4
+    end: k_released_4
+    goal: {type: clearance, reference: item_4, distance_m: 0.03}
+  - id: s_retreat_4
+    roles: [pushers]
+    label: retreat
+    skill: retreat@1
+    start: k_released_4
+    end: k_released_4
+    goal: {type: clearance, reference: item_4, distance_m: 0.08}
 edges:
   - {source: s_approach_1, target: s_contact_1}
   - {source: s_contact_1, target: s_transport_1}

@@ -6,6 +6,8 @@ exits non-zero. Anything else is a bug in lfdc and keeps its traceback.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 
 class LfdcError(Exception):
     """Root of every error a user can cause."""
@@ -14,13 +16,13 @@ class LfdcError(Exception):
 class FileFormatError(LfdcError, ValueError):
     """A YAML file (task, scene, profile) could not be read or does not match its schema.
 
-    ``diagnostics`` holds every problem found, each already formatted as
-    ``file:line:col: field: message``.
+    ``diagnostics`` holds every problem found; each prints as
+    ``file:line:col: field: message`` (positioned ones are ``lfdc.dsl.yamlio.Diagnostic``).
     """
 
-    def __init__(self, diagnostics: list[str]) -> None:
+    def __init__(self, diagnostics: Sequence[object]) -> None:
         self.diagnostics = list(diagnostics)
-        super().__init__("\n".join(self.diagnostics))
+        super().__init__("\n".join(str(d) for d in self.diagnostics))
 
 
 class TaskFileError(FileFormatError):

@@ -187,13 +187,15 @@ def _keypoint_order(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
             )
 
 
-def _role_robot_range(task: TaskGraph, role_ids: list[str]) -> tuple[int, int | None]:
+def _role_robot_range(task: TaskGraph, role_ids: list[str]) -> tuple[int, int | None] | None:
+    """Fewest and most robots the roles can field (None when a role is unknown)."""
     by_id = {r.id: r for r in task.entities.roles}
-    lo, hi = 0, 0
-    for rid in role_ids:
+    lo: int = 0
+    hi: int | None = 0
+    for rid in dict.fromkeys(role_ids):
         role = by_id.get(rid)
         if role is None:
-            continue
+            return None
         lo += role.robots.min
         hi = None if hi is None or role.robots.max is None else hi + role.robots.max
     return lo, hi
@@ -217,8 +219,10 @@ def _skills(task: TaskGraph, registry: SkillRegistry) -> Iterator[Problem]:
                 f"unknown skill '{seg.skill}'{hint}; add it to the library or to learn:",
             )
             continue
-        lo, hi = _role_robot_range(task, seg.roles)
-        for message in registry.get(seg.skill).signature_problems(seg.goal.type, lo, hi):
+        robots = _role_robot_range(task, seg.roles)
+        if robots is None:
+            continue  # already reported as an unknown role
+        for message in registry.get(seg.skill).signature_problems(seg.goal.type, *robots):
             yield Problem(("segments", i, "skill"), message)
 
 
@@ -236,23 +240,29 @@ def _graph(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
     segments = {s.id for s in task.segments}
     graph = order_graph(task)
     graph.remove_nodes_from([n for n in list(graph) if n not in segments])
+    graph.remove_edges_from(list(nx.selfloop_edges(graph)))  # reported by _references
+    seg_index = {s.id: i for i, s in enumerate(task.segments)}
     edge_index = {(e.source, e.target): i for i, e in enumerate(task.edges) if e.kind == "order"}
     try:
         cycle = nx.find_cycle(graph)
     except nx.NetworkXNoCycle:
         cycle = None
     if cycle:
-        names = " -> ".join([u for u, _ in cycle] + [cycle[0][0]])
-        last = cycle[-1]
+        # Name the cycle from its segment that comes first in the file, and point at the edge
+        # that closes it, so the message does not depend on traversal order.
+        nodes = [u for u, _ in cycle]
+        first = min(range(len(nodes)), key=lambda i: seg_index.get(nodes[i], 0))
+        nodes = nodes[first:] + nodes[:first]
+        names = " -> ".join([*nodes, nodes[0]])
         yield Problem(
-            ("edges", edge_index.get((last[0], last[1]), 0)),
+            ("edges", edge_index.get((nodes[-1], nodes[0]), 0)),
             f"ordering edges form a cycle: {names}",
         )
         return
     # A role's segments must be totally ordered: consecutive ones in a topological order must be
     # connected by a path (reachability is transitive, so that covers every pair).
-    position = {node: i for i, node in enumerate(nx.topological_sort(graph))}
-    seg_index = {s.id: i for i, s in enumerate(task.segments)}
+    topo = nx.lexicographical_topological_sort(graph, key=seg_index.__getitem__)
+    position = {node: i for i, node in enumerate(topo)}
     by_role: dict[str, list[str]] = defaultdict(list)
     for seg in task.segments:
         for role in dict.fromkeys(seg.roles):

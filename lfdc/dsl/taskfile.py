@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -24,8 +23,9 @@ from lfdc.dsl.yamlio import (
     format_loc,
     model_to_yaml_tree,
     node_position,
+    parse_yaml_fast,
     parse_yaml_text,
-    read_yaml,
+    read_text,
     validate_document,
 )
 from lfdc.errors import TaskFileError
@@ -47,50 +47,64 @@ def task_schema_text() -> str:
     return json.dumps(task_schema(), indent=2, sort_keys=True) + "\n"
 
 
-def _positioned(filename: str, doc: Any, loc: tuple[int | str, ...], message: str) -> Diagnostic:
-    line, col = node_position(doc, loc)
-    return Diagnostic(filename, line, col, format_loc(loc), message)
+def semantic_diagnostics(
+    filename: str, tree: Any, task: TaskGraph, registry: SkillRegistry | None = None
+) -> list[Diagnostic]:
+    """The semantic problems of ``task``, placed at their lines in ``tree``, in file order."""
+    reg = registry if registry is not None else default_registry()
+    found = []
+    for problem in check_task(task, reg):
+        line, col = node_position(tree, problem.loc)
+        found.append(Diagnostic(filename, line, col, format_loc(problem.loc), problem.message))
+    return sorted(found, key=lambda d: (d.line, d.col))
 
 
-@dataclass
 class TaskDocument:
-    """A task file in memory: its text tree (comments kept) and its validated model."""
+    """A task file in memory: its validated model, and its text tree for edits.
 
-    path: Path
-    tree: CommentedMap
-    task: TaskGraph
+    Reading goes through libyaml (fast, positioned); the round-trip tree that keeps the
+    user's comments is parsed only when the document is edited or written.
+    """
+
+    def __init__(self, path: Path, text: str, nodes: Any, task: TaskGraph) -> None:
+        self.path = path
+        self.task = task
+        self._text = text
+        self._nodes = nodes
+        self._tree: CommentedMap | None = None
+
+    @property
+    def tree(self) -> CommentedMap:
+        """The round-trip tree (comments and key order kept)."""
+        if self._tree is None:
+            self._tree = parse_yaml_text(self._text, str(self.path), TaskFileError)
+        return self._tree
 
     def problems(self, registry: SkillRegistry | None = None) -> list[Diagnostic]:
         """Every semantic problem, each at its line and column."""
-        reg = registry if registry is not None else default_registry()
-        found = [
-            _positioned(str(self.path), self.tree, p.loc, p.message)
-            for p in check_task(self.task, reg)
-        ]
-        return sorted(found, key=lambda d: (d.line, d.col))
+        where = self._tree if self._tree is not None else self._nodes
+        return semantic_diagnostics(str(self.path), where, self.task, registry)
 
     def set(self, loc: tuple[int | str, ...], value: Any) -> None:
         """Change one value in place and re-validate; comments elsewhere are kept."""
         node: Any = self.tree
         for part in loc[:-1]:
             node = node[part]
-        old = (
-            node[loc[-1]]
-            if (isinstance(node, dict) and loc[-1] in node) or isinstance(node, list)
-            else None
-        )
-        node[loc[-1]] = value
+        key = loc[-1]
+        existed = isinstance(node, list) or key in node
+        old = node[key] if existed else None
+        node[key] = value
         try:
             self.task = validate_document(self.tree, TaskGraph, str(self.path), TaskFileError)
         except TaskFileError:
-            if old is None and isinstance(node, dict):
-                del node[loc[-1]]
+            if existed:
+                node[key] = old
             else:
-                node[loc[-1]] = old
+                del node[key]
             raise
 
     def text(self) -> str:
-        return dump_yaml_text(self.tree)
+        return dump_yaml_text(self.tree) if self._tree is not None else self._text
 
     def save(self, path: str | os.PathLike[str] | None = None) -> Path:
         target = Path(path) if path is not None else self.path
@@ -100,16 +114,14 @@ class TaskDocument:
 
 def load_task(path: str | os.PathLike[str]) -> TaskDocument:
     """Read and schema-check a task file; raises :class:`TaskFileError` with every problem."""
-    tree = read_yaml(path, TaskFileError)
-    task = validate_document(tree, TaskGraph, str(path), TaskFileError)
-    return TaskDocument(Path(path), tree, task)
+    return parse_task_text(read_text(path, TaskFileError), str(path))
 
 
 def parse_task_text(text: str, filename: str = "<text>") -> TaskDocument:
     """As :func:`load_task`, from a string."""
-    tree = parse_yaml_text(text, filename, TaskFileError)
-    task = validate_document(tree, TaskGraph, filename, TaskFileError)
-    return TaskDocument(Path(filename), tree, task)
+    nodes = parse_yaml_fast(text, filename, TaskFileError)
+    task = validate_document(nodes, TaskGraph, filename, TaskFileError)
+    return TaskDocument(Path(filename), text, nodes, task)
 
 
 def validate_task_file(

@@ -10,6 +10,7 @@ load through :func:`load_model`.
 from __future__ import annotations
 
 import difflib
+import enum
 import io
 import os
 import tempfile
@@ -70,7 +71,7 @@ def _yaml() -> YAML:
     yaml = YAML(typ="rt")
     yaml.preserve_quotes = True
     yaml.indent(mapping=2, sequence=4, offset=2)
-    yaml.width = 100
+    yaml.width = 4096  # never re-wrap a user's lines on a round trip
     return yaml
 
 
@@ -82,48 +83,117 @@ def parse_yaml_text(text: str, filename: str, error_cls: type[FileFormatError]) 
         mark = exc.problem_mark or exc.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
         problem = exc.problem or exc.context or "invalid YAML"
-        raise error_cls(
-            [str(Diagnostic(filename, line, col, "", f"YAML syntax: {problem}"))]
-        ) from None
+        raise error_cls([Diagnostic(filename, line, col, "", f"YAML syntax: {problem}")]) from None
     except Exception as exc:  # ruamel raises a few unmarked errors (e.g. bad tags)
-        raise error_cls([str(Diagnostic(filename, 1, 1, "", f"YAML syntax: {exc}"))]) from None
+        raise error_cls([Diagnostic(filename, 1, 1, "", f"YAML syntax: {exc}")]) from None
 
 
 def read_yaml(
     path: str | os.PathLike[str], error_cls: type[FileFormatError] = FileFormatError
 ) -> Any:
     """Read a YAML file into ruamel's commented tree (comments and positions kept)."""
-    filename = str(path)
+    return parse_yaml_text(read_text(path, error_cls), str(path), error_cls)
+
+
+def read_text(path: str | os.PathLike[str], error_cls: type[FileFormatError]) -> str:
+    """A text file's contents; a missing or unreadable file is a one-line ``error_cls``."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise error_cls([f"{filename}: no such file"]) from None
+        raise error_cls([f"{path}: no such file"]) from None
+    except IsADirectoryError:
+        raise error_cls([f"{path}: is a folder, not a file"]) from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise error_cls([f"{filename}: cannot read: {exc}"]) from None
-    return parse_yaml_text(text, filename, error_cls)
+        raise error_cls([f"{path}: cannot read: {exc}"]) from None
+
+
+def parse_yaml_fast(text: str, filename: str, error_cls: type[FileFormatError]) -> Any:
+    """Parse YAML with libyaml into a node tree (positions, no comments).
+
+    Ten times faster than the round-trip parser; used where nothing will be written back
+    (``lfdc validate``). :func:`node_position` and :func:`to_plain` accept its result.
+    """
+    import yaml
+
+    try:
+        return yaml.compose(text, Loader=yaml.CSafeLoader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        problem = exc.problem or exc.context or "invalid YAML"
+        raise error_cls([Diagnostic(filename, line, col, "", f"YAML syntax: {problem}")]) from None
+    except yaml.YAMLError as exc:
+        raise error_cls([Diagnostic(filename, 1, 1, "", f"YAML syntax: {exc}")]) from None
+
+
+def read_yaml_fast(
+    path: str | os.PathLike[str], error_cls: type[FileFormatError] = FileFormatError
+) -> Any:
+    """As :func:`read_yaml`, through :func:`parse_yaml_fast`."""
+    return parse_yaml_fast(read_text(path, error_cls), str(path), error_cls)
+
+
+def _yaml_node_position(node: Any, loc: Sequence[int | str]) -> tuple[int, int]:
+    import yaml
+
+    mark = node.start_mark
+    for part in loc:
+        if isinstance(node, yaml.MappingNode):
+            match = next(((k, v) for k, v in node.value if k.value == part), None)
+            if match is None:
+                break
+            mark, node = match[0].start_mark, match[1]
+        elif (
+            isinstance(node, yaml.SequenceNode)
+            and isinstance(part, int)
+            and 0 <= part < len(node.value)
+        ):
+            node = node.value[part]
+            mark = node.start_mark
+        else:
+            break
+    return mark.line + 1, mark.column + 1
+
+
+_YAML_CONSTRUCTOR: Any = None
+
+
+def _yaml_node_to_plain(node: Any) -> Any:
+    import yaml
+
+    global _YAML_CONSTRUCTOR
+    if isinstance(node, yaml.MappingNode):
+        return {str(_yaml_node_to_plain(k)): _yaml_node_to_plain(v) for k, v in node.value}
+    if isinstance(node, yaml.SequenceNode):
+        return [_yaml_node_to_plain(v) for v in node.value]
+    if _YAML_CONSTRUCTOR is None:
+        _YAML_CONSTRUCTOR = yaml.constructor.SafeConstructor()
+    return _YAML_CONSTRUCTOR.construct_object(node)
 
 
 def node_position(doc: Any, loc: Sequence[int | str]) -> tuple[int, int]:
     """The 1-based (line, col) of the deepest node of ``doc`` that ``loc`` reaches.
 
     Keys are reported at the key, list items at the item; a path that leaves the document
-    (a missing field) stops at the last node that exists.
+    (a missing field) stops at the last node that exists. ``doc`` is a round-trip tree or a
+    node tree from :func:`parse_yaml_fast`.
     """
+    if hasattr(doc, "start_mark"):
+        return _yaml_node_position(doc, loc)
     line, col = 1, 1
     node = doc
     for part in loc:
-        if isinstance(node, CommentedMap) and part in node:
-            pos = node.lc.key(part) if hasattr(node.lc, "key") else None
-            if pos is None:
+        try:
+            if isinstance(node, CommentedMap) and part in node:
+                pos = node.lc.key(part)
+            elif isinstance(node, CommentedSeq) and isinstance(part, int) and 0 <= part < len(node):
+                pos = node.lc.item(part)
+            else:
                 break
-            line, col = pos[0] + 1, pos[1] + 1
-            node = node[part]
-        elif isinstance(node, CommentedSeq) and isinstance(part, int) and 0 <= part < len(node):
-            pos = node.lc.item(part)
-            line, col = pos[0] + 1, pos[1] + 1
-            node = node[part]
-        else:
+        except (KeyError, IndexError, TypeError):  # a node added in memory has no position
             break
+        line, col = pos[0] + 1, pos[1] + 1
+        node = node[part]
     else:
         return line, col
     if isinstance(node, CommentedMap | CommentedSeq) and line == 1 and col == 1:
@@ -266,19 +336,20 @@ def validate_document(
 ) -> ModelT:
     """Validate an already parsed document against ``model``."""
     if doc is None:
-        raise error_cls([str(Diagnostic(filename, 1, 1, "", "file is empty"))])
-    if not isinstance(doc, dict):
-        raise error_cls([str(Diagnostic(filename, 1, 1, "", "top level must be a mapping"))])
+        raise error_cls([Diagnostic(filename, 1, 1, "", "file is empty")])
+    plain = to_plain(doc)
+    if not isinstance(plain, dict):
+        raise error_cls([Diagnostic(filename, 1, 1, "", "top level must be a mapping")])
     try:
-        return model.model_validate(to_plain(doc))
+        return model.model_validate(plain)
     except pydantic.ValidationError as exc:
-        raise error_cls(
-            [str(d) for d in diagnostics_from_validation(exc, model, doc, filename)]
-        ) from None
+        raise error_cls(diagnostics_from_validation(exc, model, doc, filename)) from None
 
 
 def to_plain(node: Any) -> Any:
-    """ruamel's commented containers and scalars -> plain Python values."""
+    """ruamel's commented containers and scalars (or libyaml nodes) -> plain Python values."""
+    if hasattr(node, "start_mark"):
+        return _yaml_node_to_plain(node)
     if isinstance(node, dict):
         return {str(k): to_plain(v) for k, v in node.items()}
     if isinstance(node, list):
@@ -336,9 +407,33 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 
 
 def model_to_yaml_tree(model: pydantic.BaseModel) -> CommentedMap:
-    """A model as a commented tree, in field order, defaults left out, for writing."""
-    plain = model.model_dump(mode="json", exclude_defaults=True, by_alias=True)
-    return _to_commented(plain)
+    """A model as a commented tree, in field order, defaults left out, for writing.
+
+    Discriminator fields (``type``) are always written, default or not, so that a goal
+    reads back as the same kind of goal.
+    """
+    return _to_commented(_plain_fields(model))
+
+
+def _plain_fields(value: Any) -> Any:
+    if isinstance(value, pydantic.BaseModel):
+        out: dict[str, Any] = {}
+        for name, field in type(value).model_fields.items():
+            item = getattr(value, name)
+            is_default = not field.is_required() and item == field.get_default(
+                call_default_factory=True
+            )
+            if is_default and name != "type":
+                continue
+            out[name] = _plain_fields(item)
+        return out
+    if isinstance(value, list | tuple):
+        return [_plain_fields(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _plain_fields(v) for k, v in value.items()}
+    if isinstance(value, enum.Enum):
+        return value.value
+    return value
 
 
 def _to_commented(value: Any) -> Any:

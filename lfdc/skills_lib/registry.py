@@ -56,11 +56,11 @@ class SkillSpec:
             )
         if robots_max is not None and robots_max < self.robots_min:
             problems.append(
-                f"skill '{self.id}' needs at least {self.robots_min} robots, the roles give at most {robots_max}"
+                f"skill '{self.id}' needs at least {self.robots_min} robot(s), the roles give at most {robots_max}"
             )
         if self.robots_max is not None and robots_min > self.robots_max:
             problems.append(
-                f"skill '{self.id}' takes at most {self.robots_max} robots, the roles need {robots_min}"
+                f"skill '{self.id}' takes at most {self.robots_max} robot(s), the roles need {robots_min}"
             )
         return problems
 

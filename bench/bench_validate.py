@@ -1,0 +1,118 @@
+"""How fast ``lfdc validate`` answers, interpreter start-up included.
+
+Targets (issue 2): a realistic task file of up to 100 segments in under 0.5 s wall time; a
+generated 5,000-segment file in under 5 s. Writes ``bench/results/validate.json``.
+Run: ``python bench/bench_validate.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from lfdc.dsl import entities as ent
+from lfdc.dsl import goals
+from lfdc.dsl.graph import Edge, Keypoint, Segment, TaskGraph
+from lfdc.dsl.taskfile import save_task
+
+RESULTS = Path(__file__).with_name("results") / "validate.json"
+SKILLS = [
+    (
+        "approach@1",
+        lambda i: goals.ContactGoal(object=f"item_{i}", toward="zones", standoff_m=0.03),
+    ),
+    ("move_to_contact@1", lambda i: goals.ContactGoal(object=f"item_{i}", toward="zones")),
+    ("transport@1", lambda i: goals.ZoneByAttributeGoal(object=f"item_{i}", zones="zones")),
+    ("detach@1", lambda i: goals.ClearanceGoal(reference=f"item_{i}", distance_m=0.03)),
+    ("retreat@1", lambda i: goals.ClearanceGoal(reference=f"item_{i}", distance_m=0.08)),
+]
+
+
+def sorting_task(n_segments: int, n_teams: int = 4) -> TaskGraph:
+    """A colour-sorting-like task: teams each push their own objects, five skills an object."""
+    n_objects = -(-n_segments // len(SKILLS))
+    roles = [ent.Role(id=f"team_{t}", robots=ent.RobotCount(min=2, max=2)) for t in range(n_teams)]
+    objects = [ent.ObjectEntity(id=f"item_{i}") for i in range(n_objects)]
+    keypoints, segments, edges = [], [], []
+    last_of_team: dict[int, str] = {}
+    for i in range(n_segments):
+        obj, step = divmod(i, len(SKILLS))
+        team = obj % n_teams
+        keypoints.append(Keypoint(id=f"k{i}", frame=10 * i, time_s=i / 3.0, type="object_robot"))
+        skill, goal = SKILLS[step]
+        segments.append(
+            Segment(
+                id=f"s{i}",
+                roles=[f"team_{team}"],
+                label=skill.split("@")[0],
+                skill=skill,
+                start=f"k{i}",
+                end=f"k{i}",
+                goal=goal(obj),
+            )
+        )
+        if team in last_of_team:
+            edges.append(Edge(source=last_of_team[team], target=f"s{i}", at=f"k{i}"))
+        last_of_team[team] = f"s{i}"
+    transport = [s.id for s in segments if s.skill == "transport@1"]
+    return TaskGraph.model_validate(
+        {
+            "task": f"sorting_{n_segments}",
+            "entities": ent.Entities(
+                roles=roles, objects=objects, zones=[ent.ZoneEntity(id="zones")]
+            ),
+            "keypoints": keypoints,
+            "segments": segments,
+            "edges": edges,
+            "learn": [{"skill": "transport@1", "segments": transport}],
+        }
+    )
+
+
+def time_validate(path: Path, repeats: int) -> dict[str, float]:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        proc = subprocess.run(
+            [sys.executable, "-m", "lfdc", "validate", str(path)], capture_output=True, text=True
+        )
+        times.append(time.perf_counter() - start)
+        if proc.returncode != 0:
+            raise SystemExit(f"validate failed on {path}:\n{proc.stdout}{proc.stderr}")
+    return {
+        "median_s": statistics.median(times),
+        "min_s": min(times),
+        "max_s": max(times),
+        "runs": repeats,
+    }
+
+
+def main() -> None:
+    results: dict[str, object] = {
+        "machine": platform.platform(),
+        "python": platform.python_version(),
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        for n, target, repeats in ((100, 0.5, 9), (5000, 5.0, 3)):
+            path = save_task(sorting_task(n), Path(tmp) / f"task_{n}.yaml")
+            timing = time_validate(path, repeats)
+            timing.update(
+                target_s=target,
+                passed=timing["median_s"] < target,
+                file_kib=path.stat().st_size / 1024,
+            )
+            results[f"segments_{n}"] = timing
+            print(f"{n:>5} segments: median {timing['median_s']:.3f} s (target < {target} s)")
+    RESULTS.parent.mkdir(exist_ok=True)
+    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {RESULTS}")
+
+
+if __name__ == "__main__":
+    main()
