@@ -51,11 +51,11 @@ def test_inspect_prints_tables_and_draws_graph(tmp_path: Path) -> None:
 
 def test_validate_imports_no_heavy_library() -> None:
     code = (
-        "import sys; sys.argv=['lfdc','validate',%r]\n"
+        f"import sys; sys.argv=['lfdc','validate',{str(EXAMPLE)!r}]\n"
         "import lfdc.cli\n"
         "try:\n    lfdc.cli.main()\nexcept SystemExit:\n    pass\n"
         "heavy=[m for m in ('torch','cv2','casadi','pymunk','stable_baselines3','matplotlib','sklearn') if m in sys.modules]\n"
-        "print(heavy)" % str(EXAMPLE)
+        f"print(heavy)"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.stdout.strip().splitlines()[-1] == "[]"

@@ -299,3 +299,64 @@ def test_pd_skills_push_a_box_in_the_simulator():
     assert float(world.proximity()[0]) <= 0.002
     assert tick_loop(Detach(), SkillTarget(world.robot_poses()[0][:2]), 5.0) is Status.SUCCESS
     assert float(world.proximity()[0]) > 0.02
+
+
+def world_loop(world, skill, targets, seconds):
+    """Tick ``skill`` for every robot of ``world`` until it ends; returns the status."""
+    skill.setup(limits=LIMITS)
+    skill.initialise(world.robot_ids, targets)
+    for _ in range(int(seconds / DT)):
+        poses, prox = world.robot_poses(), world.proximity()
+        obs = Observation(
+            world.time_s,
+            {r: poses[i] for i, r in enumerate(world.robot_ids)},
+            world.object_poses(),
+            proximity_m={r: float(prox[i]) for i, r in enumerate(world.robot_ids)},
+        )
+        status, commands = skill.update(obs)
+        if status is not Status.RUNNING:
+            return status
+        world.set_wheel_speeds(np.array([commands[r] for r in world.robot_ids]))
+        world.step()
+    return Status.RUNNING
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_five_robots_form_a_planned_ring_in_the_simulator(seed):
+    from lfdc.runtime.planner import RingPlanner, footprint_for
+    from lfdc.runtime.scene import ObjectSpec, RobotSpec, Scene
+
+    rng = np.random.default_rng(seed)
+    starts: list[np.ndarray] = []
+    while len(starts) < 5:
+        p = rng.uniform([0.05, 0.05], [0.75, 0.55])
+        if np.linalg.norm(p - [0.4, 0.3]) > 0.2 and all(
+            np.linalg.norm(p - q) > 0.06 for q in starts
+        ):
+            starts.append(p)
+    scene = Scene(
+        robots=[
+            RobotSpec(id=i + 1, x=p[0], y=p[1], theta=float(rng.uniform(-3, 3)))
+            for i, p in enumerate(starts)
+        ],
+        objects=[
+            ObjectSpec(id="intruder", kind="intruder", colour="red", size_m=0.05, x=0.4, y=0.3)
+        ],
+    )
+    world = world_mod.World(scene)
+    intruder = Obstacle((0.4, 0.3, 0.0), footprint_for("box", 0.05), "intruder")
+    plan = RingPlanner(5).solve(
+        np.array([0.4, 0.3]), 0.12, world.robot_poses()[:, :2], obstacles=[intruder]
+    )
+    goals = plan.robot_goals()
+    targets = {
+        r: SkillTarget(
+            goals[i],
+            heading=float(plan.headings[plan.assignment[i]]),
+            heading_tolerance_rad=0.1,
+        )
+        for i, r in enumerate(world.robot_ids)
+    }
+    assert world_loop(world, Approach(), targets, 15.0) is Status.SUCCESS
+    assert (np.linalg.norm(world.robot_poses()[:, :2] - goals, axis=1) <= 0.01).all()
+    np.testing.assert_allclose(world.object_poses()["intruder"][:2], [0.4, 0.3], atol=1e-3)
