@@ -8,6 +8,7 @@ as one clear message with a non-zero exit; anything else is a bug and keeps its 
 
 from __future__ import annotations
 
+import os
 import sys
 
 import typer
@@ -42,6 +43,9 @@ _register()
 
 def main() -> None:
     """Console entry point: run the app, turning user errors into one-line messages."""
+    # OpenCV and its FFmpeg would print their own warnings about a bad file; lfdc says it once.
+    os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
     try:
         app()  # click handles usage errors and exit codes (SystemExit)
     except LfdcError as exc:

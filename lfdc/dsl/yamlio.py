@@ -409,10 +409,14 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 def model_to_yaml_tree(model: pydantic.BaseModel) -> CommentedMap:
     """A model as a commented tree, in field order, defaults left out, for writing.
 
-    Discriminator fields (``type``) are always written, default or not, so that a goal
-    reads back as the same kind of goal.
+    Discriminator fields (``type``) and ``format_version`` are always written, default or
+    not, so a goal reads back as the same kind of goal and a file says what it is.
     """
     return _to_commented(_plain_fields(model))
+
+
+# Written even when default: a goal's discriminator, and the file's format version.
+ALWAYS_WRITTEN = frozenset({"type", "format_version"})
 
 
 def _plain_fields(value: Any) -> Any:
@@ -423,7 +427,7 @@ def _plain_fields(value: Any) -> Any:
             is_default = not field.is_required() and item == field.get_default(
                 call_default_factory=True
             )
-            if is_default and name != "type":
+            if is_default and name not in ALWAYS_WRITTEN:
                 continue
             out[name] = _plain_fields(item)
         return out

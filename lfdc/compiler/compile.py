@@ -1,0 +1,136 @@
+"""``compile_video``: a demonstration video in, a checked task graph out.
+
+video -> tracks (vision) -> signals -> interaction keypoints -> robot segments -> labels
+(decision tree) -> roles, goals, keypoints, edges -> TaskGraph. Every stage's artefact is
+kept on the result, so a stage can be inspected or rerun alone.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import lfdc
+from lfdc.compiler import classifier as clf
+from lfdc.compiler.inference import Inferred, infer_task
+from lfdc.compiler.keypoints import DemoKeypoint, find_keypoints
+from lfdc.compiler.segments import RobotSegment, merge_labelled, robot_segments
+from lfdc.compiler.signals import Signals, compute_signals
+from lfdc.compiler.tracks import Tracks
+from lfdc.dsl.graph import TaskGraph
+from lfdc.dsl.header import CompileSettings, SourceDemo
+from lfdc.dsl.taskfile import save_task, semantic_diagnostics
+from lfdc.errors import TaskFileError
+from lfdc.skills_lib.registry import SkillRegistry, default_registry
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass
+class CompileResult:
+    """Every artefact of one compile."""
+
+    task: TaskGraph
+    tracks: Tracks
+    signals: Signals
+    keypoints: list[DemoKeypoint]
+    segments: list[RobotSegment]  # labelled and merged, per demo robot
+    inferred: Inferred
+    comments: dict[str, str] = field(default_factory=dict)
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the task file (atomically, with a comment above every segment)."""
+        header = (
+            f"Compiled by lfdc {lfdc.__version__} from {self.task.source.video if self.task.source else '?'}.\n"
+            "Edit freely; check with `lfdc validate`."
+        )
+        return save_task(self.task, path, header=header, segment_comments=self.comments)
+
+
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def compile_tracks(
+    tracks: Tracks,
+    *,
+    video: str | os.PathLike[str],
+    settings: CompileSettings | None = None,
+    classifier: clf.SegmentClassifier | None = None,
+    registry: SkillRegistry | None = None,
+    name: str | None = None,
+) -> CompileResult:
+    """Everything after vision: tracks -> task graph."""
+    cfg = settings or CompileSettings()
+    model = classifier or clf.load()
+    reg = registry or default_registry()
+    cfg = cfg.model_copy(update={"classifier": model.id})
+    sig = compute_signals(tracks, cfg)
+    keypoints = find_keypoints(sig)
+    pieces = robot_segments(sig, keypoints, cfg.min_event_frames)
+    labels = model.predict(pieces)
+    labelled = [
+        RobotSegment(p.robot, p.start, p.end, p.target, p.features, label)
+        for p, label in zip(pieces, labels, strict=True)
+    ]
+    segments = merge_labelled(labelled, sig)
+    inferred = infer_task(tracks, sig, keypoints, segments, reg)
+    source = SourceDemo(
+        video=Path(video).name,
+        sha256=file_sha256(video),
+        fps=tracks.fps,
+        frame_count=tracks.frame_count,
+        image_size=tracks.image_size,
+        homography=tuple(tuple(float(v) for v in row) for row in tracks.homography),  # type: ignore[arg-type]
+        camera_profile=tracks.profile_name or "sim_overhead",
+    )
+    task_name = name or (inferred.family or Path(video).stem).replace("-", "_").replace(".", "_")
+    if not task_name[0].isalpha():
+        task_name = f"task_{task_name}"
+    task = TaskGraph(
+        task=task_name,
+        family=inferred.family,  # type: ignore[arg-type]
+        description=f"Compiled from {Path(video).name}: {len(inferred.segments)} segments, {len(inferred.keypoints)} keypoints.",
+        source=source,
+        compiled_with=cfg,
+        entities=inferred.entities,
+        keypoints=inferred.keypoints,
+        segments=inferred.segments,
+        edges=inferred.edges,
+        learn=inferred.learn,
+    )
+    problems = semantic_diagnostics("<compiled>", {}, task, reg)
+    if problems:  # the compiler must never write a file `lfdc validate` rejects
+        raise TaskFileError(
+            [
+                f"compiled task does not validate ({p.field}: {p.message}); this is a bug in lfdc"
+                for p in problems
+            ]
+        )
+    return CompileResult(task, tracks, sig, keypoints, segments, inferred, inferred.comments)
+
+
+def compile_video(
+    video: str | os.PathLike[str],
+    *,
+    profile: object | None = None,
+    settings: CompileSettings | None = None,
+    classifier: clf.SegmentClassifier | None = None,
+    registry: SkillRegistry | None = None,
+    progress: Progress | None = None,
+    name: str | None = None,
+) -> CompileResult:
+    """Compile a demonstration video into a task graph (reads pixels only)."""
+    from lfdc.compiler.vision.pipeline import track_video
+
+    tracks = track_video(video, profile, progress=progress)  # type: ignore[arg-type]
+    return compile_tracks(
+        tracks, video=video, settings=settings, classifier=classifier, registry=registry, name=name
+    )

@@ -1,0 +1,271 @@
+"""Per-frame interaction signals from tracks: gaps, contacts, proximity and motion flags.
+
+These are the ingredients of the paper's segment vector theta_r: object-robot contact phi,
+object-object contact psi, robot-robot proximity omega, and the motion flags f(Ro), f(Rr).
+Every binary signal goes through hysteresis and a minimum duration, so tracking jitter
+makes no interactions.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lfdc.compiler.tracks import ObjectTrack, Tracks
+from lfdc.dsl.header import CompileSettings
+
+# A robot's footprint radius (m): the Hamster-like robots are about 4 cm across.
+ROBOT_RADIUS_M = 0.02
+
+
+def fill_gaps(values: np.ndarray) -> np.ndarray:
+    """Replace NaNs by the nearest valid value (held at both ends)."""
+    out = np.array(values, dtype=np.float64)
+    ok = np.isfinite(out)
+    if not ok.any():
+        return np.zeros_like(out)
+    idx = np.arange(len(out))
+    out[~ok] = np.interp(idx[~ok], idx[ok], out[ok])
+    return out
+
+
+def smooth(values: np.ndarray, half_window: int) -> np.ndarray:
+    """Centred moving average (edges use the window that fits)."""
+    if half_window <= 0 or len(values) == 0:
+        return np.asarray(values, dtype=np.float64)
+    k = 2 * half_window + 1
+    padded = np.pad(values, half_window, mode="edge")
+    return np.convolve(padded, np.ones(k) / k, mode="valid")
+
+
+def speed(x: np.ndarray, y: np.ndarray, fps: float, half_window: int = 3) -> np.ndarray:
+    """Speed (m/s) from positions smoothed over ``2 * half_window + 1`` frames."""
+    xs, ys = smooth(fill_gaps(x), half_window), smooth(fill_gaps(y), half_window)
+    return np.hypot(np.gradient(xs), np.gradient(ys)) * fps
+
+
+def debounce(mask: np.ndarray, min_frames: int) -> np.ndarray:
+    """Remove runs (of either value) shorter than ``min_frames``, shortest first."""
+    out = np.asarray(mask, dtype=bool).copy()
+    if len(out) == 0 or min_frames <= 1:
+        return out
+    changed = True
+    while changed:
+        changed = False
+        edges = np.flatnonzero(np.diff(out.astype(np.int8))) + 1
+        starts = np.concatenate([[0], edges])
+        ends = np.concatenate([edges, [len(out)]])
+        lengths = ends - starts
+        inner = [(lengths[i], i) for i in range(1, len(starts) - 1) if lengths[i] < min_frames]
+        if inner:
+            _, i = min(inner)
+            out[starts[i] : ends[i]] = ~out[starts[i]]
+            changed = True
+    return out
+
+
+def hysteresis(values: np.ndarray, on_below: float, off_above: float) -> np.ndarray:
+    """True once ``values`` drops below ``on_below``, until it rises above ``off_above``."""
+    out = np.zeros(len(values), dtype=bool)
+    state = False
+    for i, v in enumerate(values):
+        if not np.isfinite(v):
+            out[i] = state
+            continue
+        if state and v > off_above:
+            state = False
+        elif not state and v < on_below:
+            state = True
+        out[i] = state
+    return out
+
+
+def footprint_vertices(
+    obj: ObjectTrack, x: np.ndarray, y: np.ndarray, theta: np.ndarray
+) -> np.ndarray:
+    """(T, K, 2) polygon vertices of a box or triangle footprint in every frame."""
+    w, h = obj.size_m
+    if obj.shape == "triangle":
+        r = w / math.sqrt(3.0)  # circumradius of an equilateral triangle of side w
+        local = np.array([[r * math.cos(a), r * math.sin(a)] for a in (0.0, 2.0944, 4.1888)])
+    else:
+        local = np.array([[w / 2, h / 2], [-w / 2, h / 2], [-w / 2, -h / 2], [w / 2, -h / 2]])
+    th = np.nan_to_num(theta)
+    c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+    vx = x[:, None] + c * local[None, :, 0] - s * local[None, :, 1]
+    vy = y[:, None] + s * local[None, :, 0] + c * local[None, :, 1]
+    return np.stack([vx, vy], axis=-1)
+
+
+def point_polygon_gap(px: np.ndarray, py: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """Distance (T,) from points to convex polygons (T, K, 2); 0 inside."""
+    a = vertices
+    b = np.roll(vertices, -1, axis=1)
+    p = np.stack([px, py], axis=-1)[:, None, :]
+    ab = b - a
+    t = np.clip(np.sum((p - a) * ab, axis=-1) / np.maximum(np.sum(ab * ab, axis=-1), 1e-12), 0, 1)
+    closest = a + t[..., None] * ab
+    dist = np.min(np.linalg.norm(p - closest, axis=-1), axis=1)
+    cross = ab[..., 0] * (p[..., 1] - a[..., 1]) - ab[..., 1] * (p[..., 0] - a[..., 0])
+    inside = np.all(cross >= 0, axis=1) | np.all(cross <= 0, axis=1)
+    return np.where(inside, 0.0, dist)
+
+
+def robot_object_gap(rx: np.ndarray, ry: np.ndarray, obj: ObjectTrack) -> np.ndarray:
+    """Edge-to-edge gap (m) between a robot and an object in every frame (NaN when unseen)."""
+    ox, oy = fill_gaps(obj.x), fill_gaps(obj.y)
+    if obj.shape == "cylinder":
+        gap = np.hypot(rx - ox, ry - oy) - obj.size_m[0] / 2
+    else:
+        theta = fill_gaps(obj.theta) if np.isfinite(obj.theta).any() else np.zeros_like(ox)
+        gap = point_polygon_gap(rx, ry, footprint_vertices(obj, ox, oy, theta))
+    gap = gap - ROBOT_RADIUS_M
+    return np.where(obj.valid, gap, np.nan)
+
+
+@dataclass(frozen=True)
+class Signals:
+    """Interaction signals of a demo, one row per frame.
+
+    Arrays are indexed ``[frame, robot]`` or ``[frame, robot, object]`` in the order of
+    ``robot_ids`` and ``object_index`` (the tracked objects that are not zones).
+    """
+
+    fps: float
+    robot_ids: tuple[int, ...]
+    object_index: tuple[int, ...]  # positions in tracks.objects
+    robot_xy: np.ndarray  # (T, R, 2)
+    robot_theta: np.ndarray  # (T, R)
+    robot_speed: np.ndarray  # (T, R) m/s
+    robot_forward: np.ndarray  # (T, R) signed speed along the heading, m/s
+    robot_moving: np.ndarray  # (T, R) bool
+    object_xy: np.ndarray  # (T, O, 2)
+    object_theta: np.ndarray  # (T, O) unwrapped, NaN for round objects
+    object_visible: np.ndarray  # (T, O) bool
+    object_moving: np.ndarray  # (T, O) bool
+    gap: np.ndarray  # (T, R, O) robot-object edge gap, m
+    contact: np.ndarray  # (T, R, O) bool, phi
+    near: np.ndarray  # (T, R, O) bool: within the approach zone of the object
+    robot_near: np.ndarray  # (T, R, R) bool, omega
+    object_contact: np.ndarray  # (T, O, O) bool, psi
+    in_zone: np.ndarray  # (T, O, Z) bool: object centre inside zone z
+
+    @property
+    def frame_count(self) -> int:
+        return int(self.robot_xy.shape[0])
+
+
+def unwrap_nan(theta: np.ndarray, period: float) -> np.ndarray:
+    """Unwrap an angle defined modulo ``period`` across frames, keeping NaNs."""
+    out = np.full(len(theta), np.nan)
+    ok = np.isfinite(theta)
+    if ok.any():
+        scaled = theta[ok] * (2 * math.pi / period)
+        out[ok] = np.unwrap(scaled) * (period / (2 * math.pi))
+    return out
+
+
+def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
+    """Every interaction signal of ``tracks`` under the thresholds in ``settings``."""
+    fps = tracks.fps
+    t = tracks.frame_count
+    min_frames = settings.min_event_frames
+    robots = tracks.robots
+    objects = [i for i, o in enumerate(tracks.objects) if o.kind != "zone"]
+    zones = [o for o in tracks.objects if o.kind == "zone"]
+    rx = np.stack([fill_gaps(r.x) for r in robots], axis=1) if robots else np.zeros((t, 0))
+    ry = np.stack([fill_gaps(r.y) for r in robots], axis=1) if robots else np.zeros((t, 0))
+    rth = (
+        np.stack([fill_gaps(np.unwrap(np.nan_to_num(r.theta))) for r in robots], axis=1)
+        if robots
+        else np.zeros((t, 0))
+    )
+    n_r, n_o = len(robots), len(objects)
+    rspeed = np.zeros((t, n_r))
+    rfwd = np.zeros((t, n_r))
+    rmoving = np.zeros((t, n_r), dtype=bool)
+    for j in range(n_r):
+        xs, ys = smooth(rx[:, j], 3), smooth(ry[:, j], 3)
+        vx, vy = np.gradient(xs) * fps, np.gradient(ys) * fps
+        rspeed[:, j] = np.hypot(vx, vy)
+        rfwd[:, j] = vx * np.cos(rth[:, j]) + vy * np.sin(rth[:, j])
+        turning = np.abs(np.gradient(smooth(rth[:, j], 3))) * fps > 0.5
+        on = (rspeed[:, j] > settings.motion_speed_mps) | turning
+        rmoving[:, j] = debounce(on, min_frames)
+
+    oxy = np.zeros((t, n_o, 2))
+    oth = np.full((t, n_o), np.nan)
+    ovis = np.zeros((t, n_o), dtype=bool)
+    omoving = np.zeros((t, n_o), dtype=bool)
+    gap = np.full((t, n_r, n_o), np.nan)
+    for k, idx in enumerate(objects):
+        obj = tracks.objects[idx]
+        oxy[:, k, 0], oxy[:, k, 1] = fill_gaps(obj.x), fill_gaps(obj.y)
+        ovis[:, k] = obj.valid
+        if obj.shape != "cylinder" and np.isfinite(obj.theta).any():
+            oth[:, k] = fill_gaps(unwrap_nan(obj.theta, obj.symmetry_rad or 2 * math.pi))
+        v = speed(obj.x, obj.y, fps)
+        spin = np.abs(np.gradient(smooth(np.nan_to_num(oth[:, k]), 3))) * fps
+        omoving[:, k] = debounce(
+            ((v > settings.motion_speed_mps / 2) | (spin > 0.1)) & ovis[:, k], min_frames
+        )
+        for j in range(n_r):
+            gap[:, j, k] = robot_object_gap(rx[:, j], ry[:, j], obj)
+
+    on_at = settings.contact_distance_m
+    contact = np.zeros_like(gap, dtype=bool)
+    near = np.zeros_like(gap, dtype=bool)
+    near_m = 0.04  # the approach zone: pre-contact points sit ~2.5 cm off the surface
+    for j in range(n_r):
+        for k in range(n_o):
+            g = gap[:, j, k]
+            contact[:, j, k] = debounce(hysteresis(g, on_at, 2 * on_at), min_frames)
+            near[:, j, k] = debounce(hysteresis(g, near_m, near_m + 0.01), min_frames)
+
+    robot_near = np.zeros((t, n_r, n_r), dtype=bool)
+    prox = settings.proximity_distance_m
+    for a in range(n_r):
+        for b in range(a + 1, n_r):
+            d = np.hypot(rx[:, a] - rx[:, b], ry[:, a] - ry[:, b])
+            m = debounce(hysteresis(d, prox, prox * 1.2), min_frames)
+            robot_near[:, a, b] = robot_near[:, b, a] = m
+
+    object_contact = np.zeros((t, n_o, n_o), dtype=bool)
+    for a in range(n_o):
+        for b in range(a + 1, n_o):
+            oa, ob = tracks.objects[objects[a]], tracks.objects[objects[b]]
+            reach = (max(oa.size_m) + max(ob.size_m)) / 2
+            d = np.hypot(*(oxy[:, a] - oxy[:, b]).T) - reach
+            m = debounce(hysteresis(d, on_at, 2 * on_at), min_frames) & ovis[:, a] & ovis[:, b]
+            object_contact[:, a, b] = object_contact[:, b, a] = m
+
+    in_zone = np.zeros((t, n_o, len(zones)), dtype=bool)
+    for z, zone in enumerate(zones):
+        zx, zy = float(np.nanmedian(zone.x)), float(np.nanmedian(zone.y))
+        hw, hh = zone.size_m[0] / 2, zone.size_m[1] / 2
+        for k in range(n_o):
+            inside = (np.abs(oxy[:, k, 0] - zx) <= hw) & (np.abs(oxy[:, k, 1] - zy) <= hh)
+            in_zone[:, k, z] = debounce(inside & ovis[:, k], min_frames)
+
+    return Signals(
+        fps=fps,
+        robot_ids=tuple(r.robot_id for r in robots),
+        object_index=tuple(objects),
+        robot_xy=np.stack([rx, ry], axis=-1),
+        robot_theta=rth,
+        robot_speed=rspeed,
+        robot_forward=rfwd,
+        robot_moving=rmoving,
+        object_xy=oxy,
+        object_theta=oth,
+        object_visible=ovis,
+        object_moving=omoving,
+        gap=gap,
+        contact=contact,
+        near=near,
+        robot_near=robot_near,
+        object_contact=object_contact,
+        in_zone=in_zone,
+    )

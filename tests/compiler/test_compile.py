@@ -1,0 +1,140 @@
+"""The compiler end to end on recorded demos: real videos, real tracking, the shipped tree.
+
+Ground truth is read here only to score the result, never by the compiler.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lfdc.compiler import classifier as clf
+from lfdc.compiler.compile import CompileResult, compile_video
+from lfdc.dsl.taskfile import load_task, validate_task_file
+from lfdc.runtime.demonstrators import record_demo
+from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
+
+SEEDS = {"intruder_attack": 7, "leader_follower": 7, "object_transport": 7}
+
+
+@pytest.fixture(scope="module")
+def compiled(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Path, CompileResult]]:
+    out = {}
+    folder = tmp_path_factory.mktemp("demos")
+    for task, seed in SEEDS.items():
+        video = record_demo(task, seed, None, folder / f"{task}.mp4")
+        out[task] = (video, compile_video(video))
+    return out
+
+
+@pytest.mark.parametrize("task", list(SEEDS))
+def test_compiled_file_validates_and_reads_back(task: str, compiled: dict, tmp_path: Path) -> None:
+    _, result = compiled[task]
+    path = result.save(tmp_path / "task.yaml")
+    assert validate_task_file(path) == []
+    assert load_task(path).task == result.task
+    text = path.read_text()
+    assert text.startswith("# yaml-language-server: $schema=")
+    for seg in result.task.segments:  # every segment says what it does
+        assert text.count(f"- id: {seg.id}\n") == 1
+        before = text.split(f"- id: {seg.id}\n")[0].rstrip().splitlines()[-1]
+        assert before.strip().startswith("#")
+    assert result.task.family == task
+
+
+def test_intruder_ring_goal_is_relative_to_the_intruder(compiled: dict) -> None:
+    video, result = compiled["intruder_attack"]
+    (seg,) = result.task.segments
+    assert seg.goal.type == "formation_ring" and seg.goal.target == "intruder"
+    assert abs(seg.goal.radius_m - 0.12) <= 0.01
+    (role,) = result.task.entities.roles
+    assert role.robots.max is None  # a ring of 3 in the demo may be run by 5
+    truth = DemoGroundTruth.load(truth_path_for(video))
+    intruder = next(o for o in truth.objects if o.kind == "intruder")
+    appear = int(np.argmax(intruder.visible))
+    start = next(k for k in result.task.keypoints if k.id == seg.start)
+    assert (start.type, start.event) == ("behaviour_trigger", "appear")
+    assert abs(start.frame - appear) <= 3
+
+
+def test_leader_line_goal(compiled: dict) -> None:
+    _, result = compiled["leader_follower"]
+    (seg,) = result.task.segments
+    assert seg.goal.type == "formation_line" and seg.goal.leader == "leader"
+    assert abs(seg.goal.spacing_m - 0.08) <= 0.015
+    end = next(k for k in result.task.keypoints if k.id == seg.end)
+    assert end.type == "boundary"  # held until the end
+
+
+def test_transport_needs_a_learned_skill(compiled: dict) -> None:
+    _, result = compiled["object_transport"]
+    labels = [s.label for s in result.task.segments]
+    assert labels[0] == "approach" and "transport" in labels and labels[-1] == "retreat"
+    assert [spec.skill for spec in result.task.learn] == ["transport@1"]
+    transport = next(s for s in result.task.segments if s.label == "transport")
+    assert transport.goal.type == "object_pose" and transport.goal.reference == "goal"
+    (role,) = result.task.entities.roles
+    assert (role.robots.min, role.robots.max) == (2, 2)
+
+
+def test_classifier_store_is_checked(tmp_path: Path) -> None:
+    model = clf.load()
+    assert model.id == "segment_skills@1"
+    folder = clf.save(model, tmp_path / "c")
+    assert clf.load(folder).manifest["labels"] == model.manifest["labels"]
+    (folder / "tree.pkl").write_bytes(b"not a tree")
+    with pytest.raises(clf.ClassifierError, match="does not match the hash"):
+        clf.load(folder)
+
+
+@pytest.mark.parametrize(
+    "content", [b"", b"this is not a video at all" * 100], ids=["empty", "garbage"]
+)
+def test_unreadable_video_is_one_line_error(tmp_path: Path, content: bytes) -> None:
+    video = tmp_path / "bad.mp4"
+    video.write_bytes(content)
+    out = tmp_path / "task.yaml"
+    proc = subprocess.run(
+        [sys.executable, "-m", "lfdc", "compile", str(video), "-o", str(out)],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 1
+    assert "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and str(video) in proc.stderr
+    assert not out.exists() and list(tmp_path.iterdir()) == [video]
+
+
+def test_cli_compile_writes_task_timeline_and_debug_video(compiled: dict, tmp_path: Path) -> None:
+    import cv2
+
+    video, _ = compiled["intruder_attack"]
+    task, png, dbg = tmp_path / "t.yaml", tmp_path / "tl.png", tmp_path / "dbg.mp4"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "lfdc",
+            "compile",
+            str(video),
+            "-o",
+            str(task),
+            "--timeline",
+            str(png),
+            "--debug-video",
+            str(dbg),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert validate_task_file(task) == []
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    cap = cv2.VideoCapture(str(dbg))
+    frames = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+    cap.release()
+    assert frames == DemoGroundTruth.load(truth_path_for(video)).frame_count
