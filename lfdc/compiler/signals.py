@@ -16,9 +16,6 @@ import numpy as np
 from lfdc.compiler.tracks import ObjectTrack, Tracks
 from lfdc.dsl.header import CompileSettings
 
-# A robot's footprint radius (m): the Hamster-like robots are about 4 cm across.
-ROBOT_RADIUS_M = 0.02
-
 
 def fill_gaps(values: np.ndarray) -> np.ndarray:
     """Replace NaNs by the nearest valid value (held at both ends)."""
@@ -113,15 +110,34 @@ def point_polygon_gap(px: np.ndarray, py: np.ndarray, vertices: np.ndarray) -> n
     return np.where(inside, 0.0, dist)
 
 
-def robot_object_gap(rx: np.ndarray, ry: np.ndarray, obj: ObjectTrack) -> np.ndarray:
-    """Edge-to-edge gap (m) between a robot and an object in every frame (NaN when unseen)."""
+def square_vertices(x: np.ndarray, y: np.ndarray, theta: np.ndarray, side_m: float) -> np.ndarray:
+    """(T, 4, 2) corners of a square footprint (a robot's body) in every frame."""
+    h = side_m / 2
+    local = np.array([[h, h], [-h, h], [-h, -h], [h, -h]])
+    c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
+    vx = x[:, None] + c * local[None, :, 0] - s * local[None, :, 1]
+    vy = y[:, None] + s * local[None, :, 0] + c * local[None, :, 1]
+    return np.stack([vx, vy], axis=-1)
+
+
+def polygon_gap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Gap (T,) between convex polygons (T, K, 2) in every frame; 0 when they overlap."""
+    gaps = [point_polygon_gap(a[:, i, 0], a[:, i, 1], b) for i in range(a.shape[1])]
+    gaps += [point_polygon_gap(b[:, i, 0], b[:, i, 1], a) for i in range(b.shape[1])]
+    return np.min(gaps, axis=0)
+
+
+def robot_object_gap(
+    rx: np.ndarray, ry: np.ndarray, rtheta: np.ndarray, obj: ObjectTrack, robot_size_m: float
+) -> np.ndarray:
+    """Edge-to-edge gap (m) between a robot's square body and an object (NaN when unseen)."""
     ox, oy = fill_gaps(obj.x), fill_gaps(obj.y)
+    robot = square_vertices(rx, ry, rtheta, robot_size_m)
     if obj.shape == "cylinder":
-        gap = np.hypot(rx - ox, ry - oy) - obj.size_m[0] / 2
+        gap = point_polygon_gap(ox, oy, robot) - obj.size_m[0] / 2
     else:
         theta = fill_gaps(obj.theta) if np.isfinite(obj.theta).any() else np.zeros_like(ox)
-        gap = point_polygon_gap(rx, ry, footprint_vertices(obj, ox, oy, theta))
-    gap = gap - ROBOT_RADIUS_M
+        gap = polygon_gap(robot, footprint_vertices(obj, ox, oy, theta))
     return np.where(obj.valid, gap, np.nan)
 
 
@@ -212,7 +228,9 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
             ((v > settings.motion_speed_mps / 2) | (spin > 0.1)) & ovis[:, k], min_frames
         )
         for j in range(n_r):
-            gap[:, j, k] = robot_object_gap(rx[:, j], ry[:, j], obj)
+            gap[:, j, k] = robot_object_gap(
+                rx[:, j], ry[:, j], rth[:, j], obj, settings.robot_size_m
+            )
 
     on_at = settings.contact_distance_m
     contact = np.zeros_like(gap, dtype=bool)

@@ -25,7 +25,8 @@ class CompileSettings(StrictModel):
     """Thresholds the compiler used, kept so a compile can be reproduced and explained."""
 
     lfdc_version: str = "0.1.0"
-    contact_distance_m: float = Field(default=0.006, ge=0)
+    robot_size_m: float = Field(default=0.04, gt=0, description="side of a robot's square body")
+    contact_distance_m: float = Field(default=0.001, ge=0)
     proximity_distance_m: float = Field(default=0.08, gt=0)
     motion_speed_mps: float = Field(default=0.01, gt=0)
     min_event_frames: int = Field(default=4, ge=1)

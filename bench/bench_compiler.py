@@ -1,0 +1,194 @@
+"""The compiler against ground truth: keypoint F1 and segment-label accuracy.
+
+Records demos of all five tasks with seeds never used in development or classifier
+training (5000 + i), compiles each with ``compile_video`` (pixels only), and scores it
+against the demo's ``.truth.json``. Run twice: with the generator's default camera effects
+and with the effects turned up. Writes ``bench/results/compiler.json``.
+
+    python bench/bench_compiler.py [--per-task 4]
+
+Targets (issue 4): keypoints F1 >= 0.95 within 3 frames (>= 0.9 with heavy effects);
+segment skill labels >= 97 % correct.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lfdc.compiler.compile import CompileResult, compile_video
+from lfdc.compiler.labelled import frame_labels
+from lfdc.runtime.demonstrators import DEMONSTRATORS, record_demo
+from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
+from lfdc.runtime.scene import EffectsSpec
+
+RESULTS = Path(__file__).resolve().parent / "results" / "compiler.json"
+TOLERANCE_FRAMES = 3
+HEAVY = {"noise_sigma": 8.0, "blur_sigma_px": 1.2, "lighting_gradient": 0.4, "tilt_px": 4.0}
+
+
+def object_map(result: CompileResult, truth: DemoGroundTruth) -> dict[int, str]:
+    """Compiled object index -> ground-truth object id (nearest at the first common frame)."""
+    sig = result.signals
+    out = {}
+    for k in range(len(sig.object_index)):
+        f = int(np.argmax(sig.object_visible[:, k]))
+        xy = sig.object_xy[f, k]
+        best = min(
+            (o for o in truth.objects if o.visible[f]),
+            key=lambda o: (o.x[f] - xy[0]) ** 2 + (o.y[f] - xy[1]) ** 2,
+            default=None,
+        )
+        if best is not None:
+            out[k] = best.id
+    return out
+
+
+def keypoint_scores(result: CompileResult, truth: DemoGroundTruth) -> tuple[int, int, int]:
+    """(true positives, false positives, false negatives) of object-robot contact keypoints."""
+    objects = object_map(result, truth)
+    found = []
+    for kp in result.keypoints:
+        if kp.type != "object_robot":
+            continue
+        robot = kp.robots[0]
+        k = next(int(p.split(":")[1]) for p in kp.participants if p.startswith("object:"))
+        found.append((kp.frame, kp.event, f"robot:{robot}", objects.get(k)))
+    wanted = []
+    for ev in truth.contacts:
+        if ev.kind != "object_robot":
+            continue
+        robot, obj = (ev.a, ev.b) if ev.a.startswith("robot:") else (ev.b, ev.a)
+        wanted.append((ev.frame, ev.event, robot, obj))
+    # Physics contacts flicker within a frame or two; keep the first of quick re-contacts.
+    wanted = _debounced(wanted)
+    matched = set()
+    tp = 0
+    for frame, event, robot, obj in found:
+        hit = next(
+            (
+                i
+                for i, w in enumerate(wanted)
+                if i not in matched
+                and w[1:] == (event, robot, obj)
+                and abs(w[0] - frame) <= TOLERANCE_FRAMES
+            ),
+            None,
+        )
+        if hit is not None:
+            matched.add(hit)
+            tp += 1
+    return tp, len(found) - tp, len(wanted) - tp
+
+
+def _debounced(
+    events: list[tuple[int, str, str, str]], min_gap: int = 4
+) -> list[tuple[int, str, str, str]]:
+    """Drop end/begin pairs closer than ``min_gap`` frames (a bounce, not an interaction)."""
+    events = sorted(events)
+    out: list[tuple[int, str, str, str]] = []
+    for ev in events:
+        prev = next((i for i in range(len(out) - 1, -1, -1) if out[i][2:] == ev[2:]), None)
+        if (
+            prev is not None
+            and out[prev][1] == "end"
+            and ev[1] == "begin"
+            and ev[0] - out[prev][0] < min_gap
+        ):
+            del out[prev]
+            continue
+        out.append(ev)
+    return out
+
+
+def label_scores(result: CompileResult, truth: DemoGroundTruth) -> tuple[int, int, int, int]:
+    """(segments right, segments, frames right, frames) over every robot's timeline."""
+    seg_ok = seg_n = fr_ok = fr_n = 0
+    for rid in result.signals.robot_ids:
+        gt = ["idle" if x is None else x for x in frame_labels(truth, rid, truth.frame_count)]
+        pred = ["idle"] * truth.frame_count
+        for s in result.segments:
+            if s.robot != rid:
+                continue
+            pred[s.start : s.end] = [s.label] * (s.end - s.start)
+            values, counts = np.unique(gt[s.start : s.end], return_counts=True)
+            seg_ok += int(values[int(np.argmax(counts))] == s.label)
+            seg_n += 1
+        fr_ok += sum(g == p for g, p in zip(gt, pred, strict=True))
+        fr_n += len(gt)
+    return seg_ok, seg_n, fr_ok, fr_n
+
+
+def run(per_task: int, effects: dict | None, tmp: Path) -> dict:
+    totals = np.zeros(7, dtype=np.int64)
+    per_demo = []
+    for task in DEMONSTRATORS:
+        for i in range(per_task):
+            seed = 5000 + i
+            video = tmp / f"{task}_{seed}{'_heavy' if effects else ''}.mp4"
+            spec = EffectsSpec(seed=seed, **effects) if effects else None
+            record_demo(task, seed, None, video, effects=spec)
+            truth = DemoGroundTruth.load(truth_path_for(video))
+            start = time.perf_counter()
+            result = compile_video(video)
+            seconds = time.perf_counter() - start
+            tp, fp, fn = keypoint_scores(result, truth)
+            so, sn, fo, fn_ = label_scores(result, truth)
+            totals += [tp, fp, fn, so, sn, fo, fn_]
+            per_demo.append(
+                {
+                    "task": task,
+                    "seed": seed,
+                    "frames": truth.frame_count,
+                    "compile_s": round(seconds, 2),
+                    "keypoints_tp_fp_fn": [tp, fp, fn],
+                    "segments_right": [so, sn],
+                    "frames_right": [fo, fn_],
+                }
+            )
+            print(
+                f"  {task:17s} seed {seed}: keypoints tp {tp} fp {fp} fn {fn}; segments {so}/{sn}; frames {fo / fn_:.3f}"
+            )
+    tp, fp, fn, so, sn, fo, fn_ = (int(v) for v in totals)
+    precision = tp / max(tp + fp, 1)
+    recall = tp / max(tp + fn, 1)
+    return {
+        "demos": len(per_demo),
+        "keypoint_precision": round(precision, 4),
+        "keypoint_recall": round(recall, 4),
+        "keypoint_f1": round(2 * precision * recall / max(precision + recall, 1e-9), 4),
+        "segment_label_accuracy": round(so / max(sn, 1), 4),
+        "frame_label_accuracy": round(fo / max(fn_, 1), 4),
+        "per_demo": per_demo,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--per-task", type=int, default=4)
+    args = parser.parse_args()
+    results: dict[str, object] = {
+        "machine": platform.platform(),
+        "tolerance_frames": TOLERANCE_FRAMES,
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, effects in (("default_effects", None), ("heavy_effects", HEAVY)):
+            print(name)
+            results[name] = run(args.per_task, effects, Path(tmp))
+            r = results[name]
+            print(
+                f"{name}: keypoint F1 {r['keypoint_f1']}, segment labels {r['segment_label_accuracy']}, frames {r['frame_label_accuracy']}"
+            )
+    RESULTS.parent.mkdir(exist_ok=True)
+    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {RESULTS}")
+
+
+if __name__ == "__main__":
+    main()
