@@ -1,0 +1,202 @@
+"""``lfdc run`` and ``lfdc eval``: execute a task file in the simulator, once or many times.
+
+Heavy imports (pymunk, casadi, OpenCV) stay inside the command bodies so that ``lfdc
+validate`` keeps starting fast.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+if TYPE_CHECKING:
+    from lfdc.dsl.graph import TaskGraph
+
+
+def _load_checked(task_file: Path) -> TaskGraph:
+    """The task graph of a file that passes every check (else a one-line-per-problem error)."""
+    from lfdc.dsl.taskfile import load_task
+    from lfdc.errors import TaskFileError
+
+    doc = load_task(task_file)
+    problems = doc.problems()
+    if problems:
+        raise TaskFileError(problems)
+    return doc.task
+
+
+def run(
+    task_file: Annotated[Path, typer.Argument(help="task file (.yaml)")],
+    scene_file: Annotated[
+        Path | None, typer.Option("--scene", help="scene file; default: a random one")
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="seed of the random scene")] = 0,
+    robots: Annotated[
+        int | None, typer.Option("--robots", min=1, max=10, help="robots in the random scene")
+    ] = None,
+    record: Annotated[
+        Path | None, typer.Option("--record", help="write the overhead view to this .mp4")
+    ] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", help="no live progress line")] = False,
+) -> None:
+    """Run TASK once in the simulator and judge it; exit 1 if it fails."""
+    from contextlib import nullcontext
+
+    from rich.console import Console
+    from rich.live import Live
+    from rich.table import Table
+
+    from lfdc.errors import ExecutionError, LfdcError
+    from lfdc.runtime.scene import generate_scene, load_scene
+    from lfdc.runtime.trial import run_trial, task_family
+
+    task = _load_checked(task_file)
+    if scene_file is not None:
+        if robots is not None:
+            raise LfdcError("--robots applies to random scenes; edit the scene file instead")
+        scene = load_scene(scene_file)
+    else:
+        scene = generate_scene(task_family(task), seed, robots)
+    console = Console(stderr=True)
+    recorder = _Recorder(scene, record) if record is not None else None
+    try:
+        with Live(console=console, transient=True) if not quiet else nullcontext() as live:
+
+            def progress(executor: object) -> None:
+                if live is not None and executor.ticks % 5 == 0:  # type: ignore[attr-defined]
+                    live.update(executor.status_line())  # type: ignore[attr-defined]
+
+            result = run_trial(
+                task,
+                scene,
+                on_tick=progress,
+                on_step=recorder.on_step if recorder is not None else None,
+            )
+        if recorder is not None:
+            recorder.close()
+    except BaseException:
+        if recorder is not None:
+            recorder.abort()
+        raise
+    table = Table(title=f"{task.task} on scene seed {scene.seed} ({len(scene.robots)} robots)")
+    for column in ("segment", "state", "robots", "attempts", "start s", "end s", "reason"):
+        table.add_column(column)
+    for seg in result.segments:
+        start, end = seg["started_s"], seg["ended_s"]
+        table.add_row(
+            seg["id"], seg["state"], ",".join(map(str, seg["robots"])), str(seg["attempts"]),
+            "-" if start is None else f"{start:.2f}", "-" if end is None else f"{end:.2f}",
+            seg["reason"],
+        )  # fmt: skip
+    Console().print(table)
+    if record is not None:
+        typer.echo(f"wrote {record}")
+    if result.outcome != "success":
+        raise ExecutionError(f"{task_file}: {result.reason}")
+    typer.echo(f"success in {result.sim_time_s:.2f} s simulated: {result.reason}")
+
+
+def eval_(
+    task_file: Annotated[Path, typer.Argument(help="task file (.yaml)")],
+    trials: Annotated[int, typer.Option("--trials", min=1, help="number of trials")] = 30,
+    seed: Annotated[int, typer.Option("--seed", help="trial i runs on scene seed seed+i")] = 0,
+    robots: Annotated[
+        int | None, typer.Option("--robots", min=1, max=10, help="robots in every scene")
+    ] = None,
+    json_out: Annotated[Path | None, typer.Option("--json", help="write results here")] = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", min=1, help="processes; default: one per core")
+    ] = None,
+) -> None:
+    """Run TASK on many random scenes of its family, in parallel, and report the success rate."""
+    from rich.console import Console
+    from rich.progress import Progress
+    from rich.table import Table
+
+    from lfdc.runtime.evaluate import evaluate
+
+    task = _load_checked(task_file)
+    console = Console()
+    with Progress(console=Console(stderr=True), transient=True) as bar:
+        job = bar.add_task(f"{task.task}: trials", total=trials)
+        report = evaluate(
+            task,
+            trials=trials,
+            seed=seed,
+            robots=robots,
+            workers=workers,
+            task_file=str(task_file),
+            on_result=lambda _: bar.advance(job),
+        )
+    table = Table(title=f"{task.task}: {report.successes}/{trials} succeeded")
+    for column in ("trial", "scene seed", "robots", "outcome", "sim s", "reason"):
+        table.add_column(column)
+    for t in report.trials:
+        style = "green" if t.outcome == "success" else "red"
+        table.add_row(
+            str(t.index), str(t.scene_seed), str(t.robots), f"[{style}]{t.outcome}[/]",
+            f"{t.sim_time_s:.1f}", t.reason,
+        )  # fmt: skip
+    console.print(table)
+    console.print(
+        f"success rate {report.success_rate:.1%} ({report.successes}/{trials}), "
+        f"{report.wall_s:.1f} s on {report.workers} worker(s)"
+    )
+    if json_out is not None:
+        report.save(json_out)
+        typer.echo(f"wrote {json_out}")
+
+
+class _Recorder:
+    """Writes the camera's view of a run to an mp4 (temporary file, renamed at the end)."""
+
+    def __init__(self, scene: object, out: Path) -> None:
+        import os
+        import tempfile
+
+        import cv2
+
+        from lfdc.errors import LfdcError, VideoError
+        from lfdc.runtime.camera import OverheadCamera
+
+        if out.suffix.lower() != ".mp4":
+            raise LfdcError(f"{out}: the video must be an .mp4 file")
+        self.out = out
+        cam_spec, table = scene.camera, scene.table  # type: ignore[attr-defined]
+        self.camera = OverheadCamera(cam_spec, table)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp.mp4", dir=out.parent)
+        os.close(fd)
+        self.tmp = Path(tmp)
+        size = (cam_spec.width_px, cam_spec.height_px)
+        fourcc = cv2.VideoWriter_fourcc(*"mp4v")  # type: ignore[attr-defined]
+        self.writer = cv2.VideoWriter(tmp, fourcc, cam_spec.fps, size)
+        if not self.writer.isOpened():
+            self.tmp.unlink(missing_ok=True)
+            raise VideoError(f"{out}: cannot open an mp4v video writer")
+        self.every = max(1, round(60.0 / cam_spec.fps))
+        self.steps = 0
+
+    def on_step(self, world: object) -> None:
+        if self.steps % self.every == 0:
+            self.writer.write(self.camera.render(world.state()))  # type: ignore[attr-defined]
+        self.steps += 1
+
+    def close(self) -> None:
+        import os
+
+        self.writer.release()
+        os.chmod(self.tmp, 0o644)
+        os.replace(self.tmp, self.out)
+
+    def abort(self) -> None:
+        self.writer.release()
+        self.tmp.unlink(missing_ok=True)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``run`` and ``eval`` to the ``lfdc`` app."""
+    app.command("run")(run)
+    app.command("eval")(eval_)

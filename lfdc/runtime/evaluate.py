@@ -1,0 +1,129 @@
+"""``lfdc eval``: many randomised trials of one task, in parallel, with a success rate.
+
+Trial ``i`` of an evaluation with seed ``s`` runs on ``generate_scene(family, s + i,
+robots)``: the scene seed alone decides the trial (the simulator and the planners are
+deterministic), so any trial can be re-run alone with ``lfdc run task.yaml --seed s+i``.
+Trials run in worker processes (``ProcessPoolExecutor``), one per core by default;
+results are sorted by trial index, so the report does not depend on the worker count.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from lfdc.dsl.graph import TaskGraph
+from lfdc.dsl.yamlio import atomic_write_text
+from lfdc.runtime.scene import generate_scene
+from lfdc.runtime.trial import TrialResult, run_trial, task_family
+
+SEED_DERIVATION = "trial i uses scene seed = seed + i"
+
+
+def trial_seed(seed: int, index: int) -> int:
+    """The scene seed of trial ``index`` (see :data:`SEED_DERIVATION`)."""
+    return seed + index
+
+
+@dataclass(frozen=True)
+class EvalReport:
+    """An evaluation's outcome: the success rate and one record per trial."""
+
+    task: str
+    family: str
+    seed: int
+    robots: int | None
+    trials: list[TrialResult]
+    wall_s: float
+    workers: int
+    task_file: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def successes(self) -> int:
+        return sum(t.outcome == "success" for t in self.trials)
+
+    @property
+    def success_rate(self) -> float:
+        """Fraction of trials (0 to 1) that succeeded."""
+        return self.successes / len(self.trials) if self.trials else 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "task": self.task,
+            "task_file": self.task_file,
+            "family": self.family,
+            "seed": self.seed,
+            "seed_derivation": SEED_DERIVATION,
+            "robots": self.robots,
+            "n_trials": len(self.trials),
+            "successes": self.successes,
+            "success_rate": round(self.success_rate, 4),
+            "wall_s": round(self.wall_s, 2),
+            "workers": self.workers,
+            **self.extra,
+            "trials": [t.to_json() for t in self.trials],
+        }
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the JSON atomically."""
+        atomic_write_text(path, json.dumps(self.to_json(), indent=2) + "\n")
+        return Path(path)
+
+
+def _one(task: TaskGraph, family: str, seed: int, index: int, robots: int | None) -> TrialResult:
+    scene_seed = trial_seed(seed, index)
+    try:
+        scene = generate_scene(family, scene_seed, robots)
+    except Exception as exc:  # a scene that cannot be generated is this trial's error
+        return TrialResult(index, scene_seed, robots or 0, "error", f"scene: {exc}", 0.0, 0.0)
+    return run_trial(task, scene, index=index)
+
+
+def evaluate(
+    task: TaskGraph,
+    *,
+    trials: int = 30,
+    seed: int = 0,
+    robots: int | None = None,
+    workers: int | None = None,
+    task_file: str = "",
+    on_result: Callable[[TrialResult], None] | None = None,
+) -> EvalReport:
+    """Run ``trials`` randomised trials of ``task`` on scenes of its family."""
+    family = task_family(task)
+    n_workers = max(1, min(workers or os.cpu_count() or 1, trials))
+    t0 = time.perf_counter()
+    results: list[TrialResult] = []
+    if n_workers == 1:
+        for i in range(trials):
+            results.append(_one(task, family, seed, i, robots))
+            if on_result is not None:
+                on_result(results[-1])
+    else:
+        with ProcessPoolExecutor(max_workers=n_workers) as pool:
+            futures = [pool.submit(_one, task, family, seed, i, robots) for i in range(trials)]
+            for future in as_completed(futures):
+                results.append(future.result())
+                if on_result is not None:
+                    on_result(results[-1])
+    results.sort(key=lambda t: t.index)
+    return EvalReport(
+        task=task.task,
+        family=family,
+        seed=seed,
+        robots=robots,
+        trials=results,
+        wall_s=time.perf_counter() - t0,
+        workers=n_workers,
+        task_file=task_file,
+    )
+
+
+__all__ = ["SEED_DERIVATION", "EvalReport", "evaluate", "trial_seed"]

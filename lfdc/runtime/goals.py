@@ -1,0 +1,348 @@
+"""From a segment's goal to one :class:`SkillTarget` per robot, through the planners.
+
+A goal in the task file is relative (a ring around whatever the intruder binds to, a line
+behind the leader); a :class:`GoalResolver` turns it into table-frame targets for the
+robots of the current scene each time the executor asks. Resolvers of goals that move
+(``moving``: a line behind a walking leader) are asked again every control tick; the others
+once per attempt. ``holds`` is the goal's own condition, judged with the task file's
+tolerance, which is looser than the tracking tolerance the skill is given, so a skill that
+says it has arrived has met the goal.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lfdc.dsl.goals import (
+    ClearanceGoal,
+    FormationLineGoal,
+    FormationRingGoal,
+    RelativePoseGoal,
+)
+from lfdc.dsl.graph import Segment
+from lfdc.errors import PlanError
+from lfdc.runtime.allocation import allocate_slots
+from lfdc.runtime.binding import Binding
+from lfdc.runtime.planner import (
+    ROBOT_RADIUS_M,
+    Disc,
+    LinePlanner,
+    Obstacle,
+    RingPlanner,
+    footprint_for,
+    plan_approach_path,
+)
+from lfdc.runtime.scene import ObjectSpec
+from lfdc.skills_lib.base import SkillTarget
+
+# The skill is asked to get this fraction of the goal tolerance close, so that its own
+# "arrived" implies the goal condition with margin for the last few millimetres of drift.
+TRACKING_FRACTION = 0.5
+FACE_TOLERANCE_RAD = 0.2
+# Clearance of approach paths beyond the planner's robot radius (0.022 m): a 4 cm square
+# robot reaches 0.028 m from its centre, and it cuts each corner of its path by up to the
+# waypoint tolerance (0.02 m), so 5 mm brushes the intruder now and then (1 trial in 100).
+PATH_CLEARANCE_M = 0.02
+MIN_PATH_CLEARANCE_M = 0.005
+
+
+@dataclass(frozen=True)
+class WorldView:
+    """What resolvers may look at on one control tick (table frame, SI units).
+
+    ``object_poses`` holds only objects on the table (an intruder before it appears is
+    absent); ``trails`` the recent track (K,2) of every object that moves by itself.
+    """
+
+    time_s: float
+    robot_poses: Mapping[int, np.ndarray]
+    object_poses: Mapping[str, np.ndarray]
+    objects: Mapping[str, ObjectSpec]
+    table_size: tuple[float, float]
+    trails: Mapping[str, np.ndarray] = field(default_factory=dict)
+
+
+class GoalResolver(ABC):
+    """Turns one segment's goal into per-robot targets; one instance per segment run."""
+
+    moving: bool = False
+
+    def __init__(self, segment: Segment, robots: Sequence[int], binding: Binding) -> None:
+        self.segment = segment
+        self.robots = list(robots)
+        self.binding = binding
+        self.targets: dict[int, SkillTarget] = {}
+
+    def scene_object(self, entity: str) -> str:
+        """The scene object an entity is bound to."""
+        try:
+            return self.binding.objects[entity]
+        except KeyError:
+            raise PlanError(
+                f"segment '{self.segment.id}': entity '{entity}' is not bound to a scene object"
+            ) from None
+
+    def object_pose(self, view: WorldView, entity: str) -> np.ndarray:
+        oid = self.scene_object(entity)
+        if oid not in view.object_poses:
+            raise PlanError(f"segment '{self.segment.id}': object '{oid}' is not on the table")
+        return np.asarray(view.object_poses[oid], dtype=float)
+
+    def obstacles(self, view: WorldView) -> list[Obstacle]:
+        """Every object on the table, as something an approach path must go around."""
+        out = []
+        for oid, pose in view.object_poses.items():
+            spec = view.objects[oid]
+            out.append(
+                Obstacle(
+                    (float(pose[0]), float(pose[1]), float(pose[2])),
+                    footprint_for(spec.shape, spec.size_m),
+                    oid,
+                )
+            )
+        return out
+
+    @abstractmethod
+    def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
+        """Targets for every robot of the segment (stored in ``self.targets``)."""
+
+    def errors_m(self, view: WorldView) -> np.ndarray:
+        """Each robot's distance from its current target."""
+        return np.array(
+            [
+                float(np.linalg.norm(view.robot_poses[r][:2] - self.targets[r].position[:2]))
+                for r in self.robots
+            ]
+        )
+
+    @property
+    def tolerance_m(self) -> float:
+        return float(getattr(self.segment.goal, "tolerance_m", 0.02))
+
+    def holds(self, view: WorldView) -> bool:
+        """Whether the goal condition holds now."""
+        return bool(self.targets) and bool(np.all(self.errors_m(view) <= self.tolerance_m))
+
+    def tracking_tolerance_m(self) -> float:
+        return TRACKING_FRACTION * self.tolerance_m
+
+
+class RingResolver(GoalResolver):
+    """``formation_ring``: :class:`RingPlanner` slots, approach paths around the objects."""
+
+    def __init__(self, segment: Segment, robots: Sequence[int], binding: Binding) -> None:
+        super().__init__(segment, robots, binding)
+        self.goal: FormationRingGoal = segment.goal  # type: ignore[assignment]
+        self.planner = RingPlanner(
+            len(self.robots), min_separation_m=max(self.goal.min_separation_m, 0.05)
+        )
+
+    def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
+        target = self.object_pose(view, self.goal.target)
+        robot_xy = np.array([view.robot_poses[r][:2] for r in self.robots])
+        obstacles = self.obstacles(view)
+        plan = self.planner.solve(
+            target[:2], self.goal.radius_m, robot_xy, view.table_size, obstacles, self.segment.id
+        )
+        slots = {r: plan.slots[int(plan.assignment[i])] for i, r in enumerate(self.robots)}
+        out = {}
+        for i, r in enumerate(self.robots):
+            k = int(plan.assignment[i])
+            slot = plan.slots[k]
+            # Other robots' slots are where they will sit: keep the path off them too.
+            others = [
+                Obstacle((float(q[0]), float(q[1]), 0.0), Disc(ROBOT_RADIUS_M), f"robot {o}'s slot")
+                for o, q in slots.items()
+                if o != r
+            ]
+            waypoints = approach_path(
+                view.robot_poses[r], slot, obstacles, others, view.table_size, self.segment.id
+            )
+            out[r] = SkillTarget(
+                position=slot,
+                heading=float(plan.headings[k]) if self.goal.face_target else None,
+                tolerance_m=self.tracking_tolerance_m(),
+                heading_tolerance_rad=FACE_TOLERANCE_RAD if self.goal.face_target else None,
+                object_id=self.scene_object(self.goal.target),
+                params={"waypoints": waypoints},
+            )
+        self.targets = out
+        return out
+
+
+class LineResolver(GoalResolver):
+    """``formation_line``: slots back along the leader's track, re-solved every tick.
+
+    Robots are matched to slots (nearest the leader first) once, at the first resolve, by
+    least total travel; swapping places mid-line would cross the robots' paths.
+    """
+
+    moving = True
+
+    def __init__(self, segment: Segment, robots: Sequence[int], binding: Binding) -> None:
+        super().__init__(segment, robots, binding)
+        self.goal: FormationLineGoal = segment.goal  # type: ignore[assignment]
+        self.planner = LinePlanner(len(self.robots))
+        self.rank: dict[int, int] | None = None
+
+    def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
+        leader_id = self.scene_object(self.goal.leader)
+        leader = self.object_pose(view, self.goal.leader)
+        trail = view.trails.get(leader_id)
+        plan = self.planner.solve(
+            leader, trail, self.goal.spacing_m, view.table_size, self.segment.id
+        )
+        if self.rank is None:
+            robot_xy = np.array([view.robot_poses[r][:2] for r in self.robots])
+            self.rank = allocate_slots(
+                self.robots, robot_xy, plan.slots, segment_id=self.segment.id
+            )
+        # Go around the leader (it pushes whatever is in its way), re-planned every tick.
+        obstacles = self.obstacles(view)
+        out = {}
+        for r in self.robots:
+            slot = plan.slots[self.rank[r]]
+            waypoints = approach_path(
+                view.robot_poses[r], slot, obstacles, (), view.table_size, self.segment.id
+            )
+            out[r] = SkillTarget(
+                position=slot,
+                tolerance_m=self.tracking_tolerance_m(),
+                object_id=leader_id,
+                params={"waypoints": waypoints},
+            )
+        self.targets = out
+        return out
+
+    def tracking_tolerance_m(self) -> float:
+        # A follower that stops at the edge of a looser zone lags the leader by that much.
+        return min(0.25 * self.tolerance_m, 0.006)
+
+
+class RelativePoseResolver(GoalResolver):
+    """``relative_pose``: an offset in the reference object's frame (same for every robot)."""
+
+    def __init__(self, segment: Segment, robots: Sequence[int], binding: Binding) -> None:
+        super().__init__(segment, robots, binding)
+        self.goal: RelativePoseGoal = segment.goal  # type: ignore[assignment]
+
+    def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
+        ref = self.object_pose(view, self.goal.reference)
+        c, s = math.cos(ref[2]), math.sin(ref[2])
+        ox, oy = self.goal.offset_m
+        goal = ref[:2] + np.array([c * ox - s * oy, s * ox + c * oy])
+        heading = None if self.goal.heading_rad is None else float(ref[2] + self.goal.heading_rad)
+        obstacles = self.obstacles(view)
+        out = {
+            r: SkillTarget(
+                position=goal,
+                heading=heading,
+                tolerance_m=self.tracking_tolerance_m(),
+                heading_tolerance_rad=None if heading is None else FACE_TOLERANCE_RAD,
+                params={
+                    "waypoints": approach_path(
+                        view.robot_poses[r], goal, obstacles, (), view.table_size, self.segment.id
+                    )
+                },
+            )
+            for r in self.robots
+        }
+        self.targets = out
+        return out
+
+
+class ClearanceResolver(GoalResolver):
+    """``clearance``: get ``distance_m`` clear of the reference object (detach, retreat)."""
+
+    def __init__(self, segment: Segment, robots: Sequence[int], binding: Binding) -> None:
+        super().__init__(segment, robots, binding)
+        self.goal: ClearanceGoal = segment.goal  # type: ignore[assignment]
+
+    def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
+        ref = self.object_pose(view, self.goal.reference)
+        oid = self.scene_object(self.goal.reference)
+        out = {}
+        for r in self.robots:
+            p = np.asarray(view.robot_poses[r], dtype=float)
+            away = p[:2] - ref[:2]
+            norm = float(np.linalg.norm(away)) or 1.0
+            out[r] = SkillTarget(
+                position=ref[:2] + self.goal.distance_m * away / norm,
+                tolerance_m=0.01,
+                object_id=oid,
+                params={
+                    "clearance_m": self.goal.distance_m,
+                    "distance_m": self.goal.distance_m,
+                    "table_size": view.table_size,
+                },
+            )
+        self.targets = out
+        return out
+
+    def holds(self, view: WorldView) -> bool:
+        ref = self.object_pose(view, self.goal.reference)
+        d = [float(np.linalg.norm(view.robot_poses[r][:2] - ref[:2])) for r in self.robots]
+        return min(d) >= self.goal.distance_m - 0.01
+
+
+def approach_path(
+    start_pose: np.ndarray,
+    goal_xy: np.ndarray,
+    obstacles: Sequence[Obstacle],
+    soft_obstacles: Sequence[Obstacle],
+    table_size: tuple[float, float],
+    segment_id: str,
+) -> np.ndarray:
+    """Waypoints around ``obstacles`` and, where a path exists, ``soft_obstacles`` too.
+
+    Falls back to the straight line when no path clears even the hard obstacles (a robot
+    already touching one): the skill's stall check and the executor's watchdog take over.
+    """
+    for clearance in (PATH_CLEARANCE_M, MIN_PATH_CLEARANCE_M):
+        for obs in ([*obstacles, *soft_obstacles], list(obstacles)):
+            try:
+                return plan_approach_path(
+                    start_pose, goal_xy, obs, table_size, clearance_m=clearance,
+                    segment_id=segment_id,
+                )  # fmt: skip
+            except PlanError:
+                continue
+    return np.asarray(goal_xy, dtype=float).reshape(1, 2)
+
+
+RESOLVERS: dict[str, type[GoalResolver]] = {
+    "formation_ring": RingResolver,
+    "formation_line": LineResolver,
+    "relative_pose": RelativePoseResolver,
+    "clearance": ClearanceResolver,
+}
+
+
+def make_resolver(segment: Segment, robots: Sequence[int], binding: Binding) -> GoalResolver:
+    """The resolver for the segment's goal type; :class:`PlanError` for unsupported ones."""
+    cls = RESOLVERS.get(segment.goal.type)
+    if cls is None:
+        raise PlanError(
+            f"segment '{segment.id}': the executor cannot plan '{segment.goal.type}' goals yet "
+            f"(supported: {', '.join(sorted(RESOLVERS))})"
+        )
+    if not robots:
+        raise PlanError(f"segment '{segment.id}': its roles {segment.roles} have no robots")
+    return cls(segment, robots, binding)
+
+
+__all__ = [
+    "RESOLVERS",
+    "ClearanceResolver",
+    "GoalResolver",
+    "LineResolver",
+    "RelativePoseResolver",
+    "RingResolver",
+    "WorldView",
+    "make_resolver",
+]

@@ -1,0 +1,97 @@
+"""What the executor notices about objects over time: motion, trails and triggers.
+
+Behaviour-trigger keypoints (the intruder ``appear``-s, the leader ``start_moving``-s) and
+moving goals (a line along the leader's track) need more than one snapshot; an
+:class:`ObjectTracker` keeps, per object, where it started, when it first moved, when it
+last moved and its recent track.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lfdc.dsl.graph import Keypoint
+
+STILL_AFTER_S = 0.5  # ``stop_moving``: no motion for this long
+MOTION_EPS_M = 1e-4  # per control tick; below this an object counts as still
+
+
+@dataclass
+class ObjectTrack:
+    """One object's motion history."""
+
+    start_xy: np.ndarray
+    last_xy: np.ndarray
+    trail: list[np.ndarray] = field(default_factory=list)
+    moved_s: float | None = None  # first time it was ``moved_m`` from its start
+    last_motion_s: float = 0.0
+
+
+class ObjectTracker:
+    """Motion histories of every object, updated once per control tick."""
+
+    def __init__(
+        self,
+        poses: Mapping[str, np.ndarray],
+        *,
+        moved_m: float = 0.003,
+        trail_step_m: float = 0.002,
+    ) -> None:
+        self.moved_m = moved_m
+        self.trail_step_m = trail_step_m
+        self.tracks = {
+            oid: ObjectTrack(p[:2].copy(), p[:2].copy(), [p[:2].copy()]) for oid, p in poses.items()
+        }
+
+    def update(self, now: float, poses: Mapping[str, np.ndarray]) -> None:
+        for oid, track in self.tracks.items():
+            xy = np.asarray(poses[oid], dtype=float)[:2]
+            if np.linalg.norm(xy - track.last_xy) > MOTION_EPS_M:
+                track.last_motion_s = now
+            track.last_xy = xy.copy()
+            if track.moved_s is None and np.linalg.norm(xy - track.start_xy) > self.moved_m:
+                track.moved_s = now
+            if np.linalg.norm(xy - track.trail[-1]) > self.trail_step_m:
+                track.trail.append(xy.copy())
+
+    def trails(self) -> dict[str, np.ndarray]:
+        """Recorded tracks (K,2), oldest first, of the objects that have moved."""
+        return {oid: np.array(t.trail) for oid, t in self.tracks.items() if len(t.trail) > 1}
+
+    def still_for(self, oid: str, now: float, seconds: float) -> bool:
+        """Whether ``oid`` has not moved for ``seconds``."""
+        return now - self.tracks[oid].last_motion_s >= seconds
+
+    def triggered(
+        self,
+        keypoint: Keypoint,
+        bound: Mapping[str, str],
+        visible_poses: Mapping[str, np.ndarray],
+        now: float,
+    ) -> bool:
+        """Whether a keypoint has happened; only behaviour triggers wait on the world.
+
+        ``bound`` maps entity ids to scene object ids; ``visible_poses`` holds the objects
+        on the table now.
+        """
+        if keypoint.type != "behaviour_trigger":
+            return True
+        oids = [bound[p] for p in keypoint.participants if p in bound]
+        if keypoint.event == "appear":
+            return all(o in visible_poses for o in oids)
+        if keypoint.event == "leave":
+            return all(o not in visible_poses for o in oids)
+        if keypoint.event == "start_moving":
+            return all(self.tracks[o].moved_s is not None for o in oids)
+        if keypoint.event == "stop_moving":
+            return all(
+                self.tracks[o].moved_s is not None and self.still_for(o, now, STILL_AFTER_S)
+                for o in oids
+            )
+        return True
+
+
+__all__ = ["ObjectTrack", "ObjectTracker"]

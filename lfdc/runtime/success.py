@@ -1,0 +1,323 @@
+"""Success checks as the paper's evaluation judges a trial, written once.
+
+Pure functions over numpy arrays (table frame, SI units), so the executor's trial runner
+and the naive-SAC baseline judge a rollout by exactly the same rules. Each returns a
+:class:`Verdict` whose ``reason`` says what failed (or what held) and whose ``metrics``
+carry the numbers behind it, for tables and JSON results.
+
+The paper (Sec. V) counts a trial as a success when the robots "fulfil the task's
+requirements": an intruder encircled by an even ring, a line held behind the leader, an
+object within 5 cm of its goal or turned within 2 degrees, every object in the zone of its
+colour.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Whether a check passed, why, and the numbers it looked at."""
+
+    success: bool
+    reason: str
+    metrics: dict[str, float] = field(default_factory=dict)
+
+
+def _wrap(a: np.ndarray | float) -> np.ndarray | float:
+    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
+
+
+def _inside_hull(points: np.ndarray, q: np.ndarray) -> bool:
+    """Whether ``q`` lies strictly inside the convex hull of ``points`` (N >= 3)."""
+    if len(points) < 3:
+        return False
+    c = points.mean(axis=0)
+    order = np.argsort(np.arctan2(points[:, 1] - c[1], points[:, 0] - c[0]))
+    ring = points[order]
+    # Points sorted by angle around their centroid form the hull when they are in convex
+    # position (a ring); q is inside when it is left of every CCW edge.
+    edges = np.roll(ring, -1, axis=0) - ring
+    rel = q - ring
+    cross = edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0]
+    return bool(np.all(cross > 0.0))
+
+
+def encircled(
+    robot_xy: np.ndarray,
+    target_xy: np.ndarray,
+    radius_m: float,
+    *,
+    radius_tol_m: float = 0.03,
+    gap_tol_rad: float = 0.35,
+) -> Verdict:
+    """Intruder attack: every robot on the ring, angular gaps even, the target inside.
+
+    ``radius_tol_m`` bounds each robot's distance from the ring; ``gap_tol_rad`` bounds how
+    far each angular gap between neighbours may differ from ``2 pi / N``.
+    """
+    p = np.asarray(robot_xy, dtype=float).reshape(-1, 2)
+    c = np.asarray(target_xy, dtype=float).reshape(2)
+    n = len(p)
+    if n < 2:
+        return Verdict(False, f"a ring needs at least 2 robots, got {n}", {"robots": float(n)})
+    d = p - c
+    r = np.hypot(d[:, 0], d[:, 1])
+    radial = np.abs(r - radius_m)
+    ang = np.sort(np.arctan2(d[:, 1], d[:, 0]))
+    gaps = np.diff(np.concatenate([ang, ang[:1] + 2.0 * math.pi]))
+    gap_err = np.abs(gaps - 2.0 * math.pi / n)
+    metrics = {
+        "robots": float(n),
+        "max_radius_error_m": float(radial.max()),
+        "max_gap_error_rad": float(gap_err.max()),
+        "mean_radius_m": float(r.mean()),
+    }
+    if radial.max() > radius_tol_m:
+        worst = int(np.argmax(radial))
+        return Verdict(
+            False,
+            f"robot row {worst} is {r[worst]:.3f} m from the target, ring radius "
+            f"{radius_m:.3f} ± {radius_tol_m:.3f} m",
+            metrics,
+        )
+    if gap_err.max() > gap_tol_rad:
+        return Verdict(
+            False,
+            f"uneven ring: an angular gap is off by {gap_err.max():.2f} rad "
+            f"(tolerance {gap_tol_rad:.2f})",
+            metrics,
+        )
+    inside = _inside_hull(p, c) if n >= 3 else True  # two robots: the gap check suffices
+    metrics["target_inside"] = float(inside)
+    if not inside:
+        return Verdict(False, "the target is not inside the robots' convex hull", metrics)
+    return Verdict(True, f"{n} robots encircle the target", metrics)
+
+
+def path_slots(
+    leader_path_xy: np.ndarray, leader_pose: np.ndarray, n: int, spacing_m: float
+) -> np.ndarray:
+    """Slots (n,2) at arc lengths ``k * spacing_m`` back along the leader's path.
+
+    Where the path runs out the line continues straight back along its oldest direction,
+    or behind the leader's heading when the leader has not moved.
+    """
+    pose = np.asarray(leader_pose, dtype=float).reshape(3)
+    pts = np.vstack([np.asarray(leader_path_xy, dtype=float).reshape(-1, 2), pose[:2]])
+    back = pts[::-1]
+    step = np.linalg.norm(np.diff(back, axis=0), axis=1)
+    back = back[np.concatenate([[True], step > 1e-6])]
+    want = spacing_m * np.arange(1, n + 1)
+    if len(back) < 2:
+        heading = np.array([math.cos(pose[2]), math.sin(pose[2])])
+        return pose[:2] - want[:, None] * heading
+    seg = np.diff(back, axis=0)
+    seg_len = np.linalg.norm(seg, axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg_len)])
+    idx = np.clip(np.searchsorted(cum, want, side="right") - 1, 0, len(seg) - 1)
+    t = (want - cum[idx]) / seg_len[idx]
+    return back[idx] + t[:, None] * seg[idx]
+
+
+def line_held(
+    robot_xy_hist: np.ndarray,
+    leader_pose_hist: np.ndarray,
+    spacing_m: float,
+    *,
+    tol_m: float = 0.04,
+    hold_s: float = 3.0,
+    dt_s: float,
+) -> Verdict:
+    """Leader follower: each robot within ``tol_m`` of its slot for the last ``hold_s``.
+
+    Slot ``k`` is ``k * spacing_m`` back along the leader's recorded path (or behind its
+    heading); robots are matched to slots once, at the last sample, by least total distance,
+    and must keep that slot over the whole window.
+    """
+    robots = np.asarray(robot_xy_hist, dtype=float)
+    leader = np.asarray(leader_pose_hist, dtype=float)
+    if robots.ndim != 3 or leader.ndim != 2 or len(robots) != len(leader):
+        raise ValueError("robot_xy_hist must be (T,N,2) and leader_pose_hist (T,3), same T")
+    t_count, n = robots.shape[:2]
+    window = max(1, round(hold_s / dt_s))
+    if t_count < window:
+        return Verdict(
+            False,
+            f"only {t_count * dt_s:.2f} s recorded, the line must hold for {hold_s:.2f} s",
+            {"recorded_s": t_count * dt_s},
+        )
+    slots_end = path_slots(leader[:-1, :2], leader[-1], n, spacing_m)
+    cost = np.linalg.norm(robots[-1][:, None, :] - slots_end[None, :, :], axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    slot_of = np.empty(n, dtype=int)
+    slot_of[rows] = cols
+    worst = np.zeros(n)
+    for k in range(t_count - window, t_count):
+        slots = path_slots(leader[:k, :2], leader[k], n, spacing_m)
+        err = np.linalg.norm(robots[k] - slots[slot_of], axis=1)
+        worst = np.maximum(worst, err)
+    metrics = {"robots": float(n), "max_slot_error_m": float(worst.max()), "hold_s": hold_s}
+    if worst.max() > tol_m:
+        bad = int(np.argmax(worst))
+        return Verdict(
+            False,
+            f"robot row {bad} strayed {worst[bad]:.3f} m from slot {slot_of[bad] + 1} "
+            f"(tolerance {tol_m:.3f} m) in the last {hold_s:.1f} s",
+            metrics,
+        )
+    return Verdict(True, f"{n} robots held the line for {hold_s:.1f} s", metrics)
+
+
+def object_at(object_xy: np.ndarray, goal_xy: np.ndarray, *, tol_m: float = 0.05) -> Verdict:
+    """Object transport: the object's centre within ``tol_m`` of the goal."""
+    d = float(np.linalg.norm(np.asarray(object_xy, float)[:2] - np.asarray(goal_xy, float)[:2]))
+    metrics = {"distance_m": d}
+    if d > tol_m:
+        return Verdict(
+            False, f"object is {d:.3f} m from its goal (tolerance {tol_m:.3f} m)", metrics
+        )
+    return Verdict(True, f"object within {d:.3f} m of its goal", metrics)
+
+
+def object_turned(
+    theta_start: float,
+    theta_end: float,
+    *,
+    target_rad: float = math.pi,
+    tol_rad: float = math.radians(2),
+) -> Verdict:
+    """Object rotate: the object turned by ``target_rad`` (either way for a half turn)."""
+    turned = float(_wrap(theta_end - theta_start))
+    err = abs(float(_wrap(turned - target_rad)))
+    if math.isclose(abs(float(_wrap(target_rad))), math.pi):
+        err = min(err, abs(float(_wrap(turned + target_rad))))
+    metrics = {"turned_rad": turned, "error_rad": err}
+    if err > tol_rad:
+        return Verdict(
+            False,
+            f"object turned {math.degrees(turned):.1f} deg, wanted {math.degrees(target_rad):.1f}"
+            f" ± {math.degrees(tol_rad):.1f}",
+            metrics,
+        )
+    return Verdict(True, f"object turned within {math.degrees(err):.1f} deg", metrics)
+
+
+def all_sorted(
+    object_xy: np.ndarray,
+    object_colours: Sequence[str],
+    zones: Sequence[tuple[str, Sequence[float], Sequence[float]]],
+) -> Verdict:
+    """Colour sorting: every object's centre inside a zone (centre, (w, h)) of its colour."""
+    xy = np.asarray(object_xy, dtype=float).reshape(-1, 2)
+    if len(xy) != len(object_colours):
+        raise ValueError("object_xy and object_colours differ in length")
+    wrong: list[str] = []
+    for p, colour in zip(xy, object_colours, strict=True):
+        ok = False
+        for zc, centre, (w, h) in zones:
+            if zc == colour and abs(p[0] - centre[0]) <= w / 2 and abs(p[1] - centre[1]) <= h / 2:
+                ok = True
+                break
+        if not ok:
+            wrong.append(colour)
+    metrics = {"objects": float(len(xy)), "sorted": float(len(xy) - len(wrong))}
+    if wrong:
+        return Verdict(False, f"not in their zones: {', '.join(wrong)} object(s)", metrics)
+    return Verdict(True, f"all {len(xy)} objects in the zone of their colour", metrics)
+
+
+# --- glue for the trial runner ------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """What a trial recorded, sampled at the control rate (``dt_s``).
+
+    ``robot_poses`` (T,N,3) for ``robot_ids``; ``object_poses`` (T,M,3) for ``object_ids``.
+    ``zones`` are (colour, centre, (w, h)); ``object_colours`` follow ``object_ids``.
+    """
+
+    dt_s: float
+    robot_ids: tuple[int, ...]
+    robot_poses: np.ndarray
+    object_ids: tuple[str, ...]
+    object_poses: np.ndarray
+    object_kinds: tuple[str, ...] = ()
+    object_colours: tuple[str, ...] = ()
+    zones: tuple[tuple[str, tuple[float, float], tuple[float, float]], ...] = ()
+
+
+def _object_index(rollout: Rollout, kind: str) -> int:
+    for j, k in enumerate(rollout.object_kinds):
+        if k == kind:
+            return j
+    raise ValueError(f"the rollout has no object of kind '{kind}'")
+
+
+def judge(family: str, rollout: Rollout, **params: Any) -> Verdict:
+    """Judge a recorded rollout of task ``family`` with the paper's criteria.
+
+    ``params`` are the task's numbers: ``radius_m`` (ring), ``spacing_m`` (line),
+    ``robot_rows`` (which robot rows the check covers; default all), ``goal_xy``
+    (transport), ``target_rad`` (rotate), plus the tolerances of the checks above.
+    """
+    rows = params.get("robot_rows")
+    poses = rollout.robot_poses if rows is None else rollout.robot_poses[:, list(rows)]
+    if len(rollout.robot_poses) == 0:
+        return Verdict(False, "nothing was recorded")
+    if family == "intruder_attack":
+        j = _object_index(rollout, "intruder")
+        return encircled(
+            poses[-1, :, :2],
+            rollout.object_poses[-1, j, :2],
+            float(params.get("radius_m", 0.12)),
+            radius_tol_m=float(params.get("radius_tol_m", 0.03)),
+            gap_tol_rad=float(params.get("gap_tol_rad", 0.35)),
+        )
+    if family == "leader_follower":
+        j = _object_index(rollout, "leader")
+        return line_held(
+            poses[:, :, :2],
+            rollout.object_poses[:, j],
+            float(params.get("spacing_m", 0.08)),
+            tol_m=float(params.get("tol_m", 0.04)),
+            hold_s=float(params.get("hold_s", 3.0)),
+            dt_s=rollout.dt_s,
+        )
+    if family == "object_transport":
+        return object_at(
+            rollout.object_poses[-1, 0, :2],
+            np.asarray(params.get("goal_xy", rollout.zones[0][1] if rollout.zones else (0, 0))),
+            tol_m=float(params.get("tol_m", 0.05)),
+        )
+    if family == "object_rotate":
+        return object_turned(
+            float(rollout.object_poses[0, 0, 2]),
+            float(rollout.object_poses[-1, 0, 2]),
+            target_rad=float(params.get("target_rad", math.pi)),
+            tol_rad=float(params.get("tol_rad", math.radians(2))),
+        )
+    if family == "colour_sorting":
+        return all_sorted(rollout.object_poses[-1, :, :2], rollout.object_colours, rollout.zones)
+    raise ValueError(f"unknown task family '{family}'")
+
+
+__all__ = [
+    "Rollout",
+    "Verdict",
+    "all_sorted",
+    "encircled",
+    "judge",
+    "line_held",
+    "object_at",
+    "object_turned",
+    "path_slots",
+]

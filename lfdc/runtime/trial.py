@@ -1,0 +1,113 @@
+"""One trial: scene -> world -> executor -> verdict.
+
+A trial succeeds when the executor finished every segment *and* the paper's success check
+(:mod:`lfdc.runtime.success`) passes on what was recorded; either alone can be fooled (a
+skill that stops near but not on a ring, a check that passes by accident mid-run).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any, Literal
+
+from lfdc.dsl.graph import TaskGraph
+from lfdc.errors import LfdcError
+from lfdc.runtime.executor import ExecutionResult, Executor, ExecutorConfig
+from lfdc.runtime.scene import Scene
+from lfdc.runtime.success import Verdict, judge
+from lfdc.runtime.world import World
+
+Outcome = Literal["success", "failure", "error"]
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """One trial's record, as it goes into ``lfdc eval``'s JSON."""
+
+    index: int
+    scene_seed: int
+    robots: int
+    outcome: Outcome
+    reason: str
+    sim_time_s: float
+    wall_s: float
+    metrics: dict[str, float] = field(default_factory=dict)
+    segments: list[dict[str, Any]] = field(default_factory=list)
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def task_family(task: TaskGraph) -> str:
+    """The task's scene family; a task file without ``family`` cannot be evaluated."""
+    if task.family is None:
+        raise LfdcError(
+            f"task '{task.task}' has no 'family': add e.g. 'family: intruder_attack' to the file"
+        )
+    return task.family
+
+
+def judge_params(task: TaskGraph, result: ExecutionResult) -> dict[str, Any]:
+    """The task file's numbers the family's success check needs (ring radius, line spacing)."""
+    params: dict[str, Any] = {}
+    rows: list[int] = []
+    index = {r: i for i, r in enumerate(result.rollout.robot_ids)}
+    for seg in task.segments:
+        goal = seg.goal
+        if goal.type == "formation_ring":
+            params["radius_m"] = goal.radius_m
+        elif goal.type == "formation_line":
+            params["spacing_m"] = goal.spacing_m
+        else:
+            continue
+        rows += [index[r] for r in result.binding.robots_of(seg.roles) if index[r] not in rows]
+    if rows:
+        params["robot_rows"] = sorted(rows)
+    return params
+
+
+def run_trial(
+    task: TaskGraph,
+    scene: Scene,
+    *,
+    index: int = 0,
+    config: ExecutorConfig | None = None,
+    on_tick: Callable[[Executor], None] | None = None,
+    on_step: Callable[[World], None] | None = None,
+) -> TrialResult:
+    """Run ``task`` once on ``scene`` and judge it; never raises for a failed run."""
+    t0 = time.perf_counter()
+    family = task_family(task)
+    world = World(scene)
+    try:
+        executor = Executor(task, world, config=config, on_tick=on_tick, on_step=on_step)
+    except LfdcError as exc:  # binding or planning before the first tick
+        return TrialResult(
+            index, scene.seed, len(scene.robots), "error", str(exc), world.time_s,
+            time.perf_counter() - t0,
+        )  # fmt: skip
+    result = executor.run(raise_on_failure=False)
+    verdict: Verdict = judge(family, result.rollout, **judge_params(task, result))
+    if not result.success:
+        outcome: Outcome = "failure"
+        reason = result.reason
+    elif not verdict.success:
+        outcome, reason = "failure", f"success check: {verdict.reason}"
+    else:
+        outcome, reason = "success", verdict.reason
+    return TrialResult(
+        index=index,
+        scene_seed=scene.seed,
+        robots=len(scene.robots),
+        outcome=outcome,
+        reason=reason,
+        sim_time_s=round(result.time_s, 3),
+        wall_s=round(time.perf_counter() - t0, 3),
+        metrics={k: round(float(v), 5) for k, v in verdict.metrics.items()},
+        segments=[asdict(s) for s in result.segments],
+    )
+
+
+__all__ = ["TrialResult", "judge_params", "run_trial", "task_family"]
