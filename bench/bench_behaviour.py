@@ -8,9 +8,13 @@ colours and sizes, appearance times and leader routes and speeds all differ from
 Targets (issue 5): intruder 3 robots >= 98 %, 5 robots >= 97 %, leader follower 100 %.
 The paper reports 95 / 92 / 100 / 100 % on real robots.
 
-Run: ``python bench/bench_behaviour.py [--trials 30] [--seed 1000] [--task compiled.yaml ...]``
-``--task`` replaces the example task file of that file's ``family`` (e.g. a task compiled
-from a demo video by ``lfdc compile``); it may be given once per family.
+By default each family's task is compiled from one demonstration video: the demo is
+recorded with 3 robots (``--demo-seed``), compiled by ``lfdc compile`` (pixels only) and
+that one task file runs every case of its family, 5 robots included.
+
+Run: ``python bench/bench_behaviour.py [--trials 30] [--seed 1000] [--demo-seed 1]``
+``--examples`` uses the hand-written example task files instead; ``--task F`` uses task
+file F for its ``family`` (it may be given once per family).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import json
 import os
 import platform
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -38,6 +43,20 @@ CASES = [
 ]
 
 
+DEMO_ROBOTS = 3
+
+
+def compile_demo(family: str, seed: int, folder: Path) -> Path:
+    """Record one demo of ``family``, compile it, and return the task file."""
+    from lfdc.compiler.compile import compile_video
+    from lfdc.runtime.demonstrators import record_demo
+
+    video = record_demo(family, seed, DEMO_ROBOTS, folder / f"{family}.mp4")
+    path = compile_video(video).save(folder / f"{family}.yaml")
+    print(f"compiled {path} from {video.name}")
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=30)
@@ -45,8 +64,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--task", action="append", default=[], type=Path)
     parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument("--demo-seed", type=int, default=1)
+    parser.add_argument("--examples", action="store_true", help="hand-written examples, no demo")
     args = parser.parse_args(argv)
     files = {family: ROOT / "examples" / f"{family}.yaml" for family, *_ in CASES}
+    compiled_dir = None
+    if not args.examples:
+        compiled_dir = Path(tempfile.mkdtemp(prefix="lfdc_bench_"))
+        for family in dict.fromkeys(f for f, *_ in CASES):
+            files[family] = compile_demo(family, args.demo_seed, compiled_dir)
     for path in args.task:
         family = load_task(path).task.family
         if family not in files:
@@ -65,10 +91,13 @@ def main(argv: list[str] | None = None) -> int:
         ]
         row = {
             "family": family,
+            "source": "examples"
+            if args.examples
+            else f"compiled from a {DEMO_ROBOTS}-robot demo, seed {args.demo_seed}",
             "task_file": str(
                 files[family].relative_to(ROOT)
                 if files[family].is_relative_to(ROOT)
-                else files[family]
+                else files[family].name
             ),
             "robots": robots,
             "trials": args.trials,
@@ -99,6 +128,11 @@ def main(argv: list[str] | None = None) -> int:
         "seed_derivation": f"case k uses seed = --seed + 1000 k; {SEED_DERIVATION}",
         "cases": rows,
     }
+    if compiled_dir is not None:
+        results["compiled_tasks"] = {
+            f: load_task(p).task.model_dump(mode="json", exclude_defaults=True)
+            for f, p in files.items()
+        }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=2) + "\n")
     return 0 if all(r["met"] for r in rows) else 1

@@ -120,12 +120,15 @@ class _Builder:
     ) -> str:
         """The id of the keypoint that explains a boundary at ``frame`` (made if new)."""
         frame = int(min(max(frame, 0), self.sig.frame_count - 1))
-        near = [
-            kp
-            for kp in self.demo_kps
-            if abs(kp.frame - frame) <= 3
-            and (not robots or set(kp.robots) & set(robots) or kp.type == "behaviour_trigger")
-        ]
+
+        def relevant(kp: DemoKeypoint) -> bool:
+            # A trigger of the world (an intruder appearing) only starts a segment when asked
+            # for; otherwise a boundary is explained by an interaction of the robots involved.
+            if kp.type == "behaviour_trigger":
+                return prefer == "behaviour_trigger"
+            return not robots or bool(set(kp.robots) & set(robots))
+
+        near = [kp for kp in self.demo_kps if abs(kp.frame - frame) <= 3 and relevant(kp)]
         if prefer:
             near.sort(key=lambda kp: (kp.type != prefer, abs(kp.frame - frame)))
         else:

@@ -138,3 +138,13 @@ def test_cli_compile_writes_task_timeline_and_debug_video(compiled: dict, tmp_pa
     frames = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
     cap.release()
     assert frames == DemoGroundTruth.load(truth_path_for(video)).frame_count
+
+
+@pytest.mark.parametrize(("task", "robots"), [("intruder_attack", 5), ("leader_follower", 4)])
+def test_compiled_behaviour_task_runs_on_a_new_scene(compiled: dict, task: str, robots: int) -> None:
+    from lfdc.runtime.scene import generate_scene
+    from lfdc.runtime.trial import run_trial
+
+    _, result = compiled[task]
+    trial = run_trial(result.task, generate_scene(task, 4242, robots=robots))
+    assert trial.outcome == "success", trial.reason
