@@ -378,11 +378,15 @@ def dump_yaml_text(data: Any, header: str | None = None) -> str:
     return buf.getvalue()
 
 
+FILE_MODE = 0o644
+
+
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     """Write through a temporary file in the same folder, then rename: never half a file."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    os.chmod(tmp, FILE_MODE)  # mkstemp makes 0600; a task file is meant to be shared
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
@@ -397,6 +401,7 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    os.chmod(tmp, FILE_MODE)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)

@@ -1,0 +1,123 @@
+"""``lfdc demo``: record teleoperated demonstration videos of the paper's tasks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from lfdc.errors import LfdcError
+
+TASKS = (
+    "intruder_attack",
+    "leader_follower",
+    "object_transport",
+    "object_rotate",
+    "colour_sorting",
+)
+
+demo_app = typer.Typer(
+    help="Record demonstration videos (with ground truth beside them).", no_args_is_help=True
+)
+
+
+def _check_task(task: str) -> None:
+    if task not in TASKS:
+        from lfdc.dsl.yamlio import did_you_mean
+
+        raise LfdcError(f"unknown task '{task}'{did_you_mean(task, TASKS)}; run 'lfdc demo list'")
+
+
+@demo_app.command("list")
+def list_tasks() -> None:
+    """Print the task names, one a line."""
+    for name in TASKS:
+        typer.echo(name)
+
+
+@demo_app.command("record")
+def record(
+    task: Annotated[str, typer.Argument(help="Task family, see 'lfdc demo list'.")],
+    out: Annotated[
+        Path, typer.Option("-o", "--out", help="Video file (.mp4), or a folder with --count.")
+    ],
+    robots: Annotated[
+        int | None,
+        typer.Option("--robots", min=1, max=10, help="Robot count (task default if unset)."),
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Scene, teleoperator and camera seed.")] = 0,
+    count: Annotated[
+        int | None,
+        typer.Option("--count", min=1, help="Record this many demos into the folder OUT."),
+    ] = None,
+    clean: Annotated[
+        bool, typer.Option("--clean", help="No camera effects (noise, blur, light, tilt).")
+    ] = False,
+) -> None:
+    """Record one demonstration (or --count of them) as mp4 + <video>.truth.json."""
+    _check_task(task)
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+
+    from lfdc.runtime.demonstrators import record_demo, run_demo
+    from lfdc.runtime.scene import EffectsSpec, generate_scene
+
+    effects = EffectsSpec(seed=seed) if clean else None
+    if count is None:
+        if out.suffix.lower() != ".mp4":
+            raise LfdcError(f"{out}: the video must be an .mp4 file (use --count N for a folder)")
+        with Progress(TextColumn("{task.description}"), BarColumn(), transient=True) as bar:
+            bar.add_task(f"recording {task} seed {seed}", total=None)
+            path = record_demo(task, seed, robots, out, effects=effects)
+        from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
+
+        truth = DemoGroundTruth.load(truth_path_for(path))
+        note = "" if truth.success else " (warning: the task did not succeed in this demo)"
+        typer.echo(
+            f"wrote {path} ({truth.frame_count} frames) and {truth_path_for(path).name}{note}"
+        )
+        return
+    if out.suffix:
+        raise LfdcError(f"{out}: with --count, -o must be a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    done, candidate = 0, seed
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns) as bar:
+        job = bar.add_task(f"recording {task}", total=count)
+        while done < count:
+            if candidate - seed > 4 * count + 20:
+                raise LfdcError(
+                    f"{task}: too many failed demonstrations; recorded {done} of {count}"
+                )
+            scene = generate_scene(task, candidate, robots)
+            # A botched demonstration is redone with the next seed, as a person would redo it.
+            if run_demo(scene, candidate).success:
+                fx = EffectsSpec(seed=candidate) if clean else None
+                record_demo(
+                    task,
+                    candidate,
+                    robots,
+                    out / f"{task}_{candidate:05d}.mp4",
+                    effects=fx,
+                    scene=scene,
+                )
+                done += 1
+                bar.advance(job)
+            candidate += 1
+    typer.echo(f"wrote {count} demonstrations to {out}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``demo`` command group to the ``lfdc`` app."""
+    app.add_typer(demo_app, name="demo")

@@ -1,0 +1,114 @@
+"""``lfdc sim``: make scene files and render scenes or recorded runs to video."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from lfdc.errors import LfdcError, VideoError
+
+sim_app = typer.Typer(help="Scenes and the simulator.", no_args_is_help=True)
+
+
+@sim_app.command("generate")
+def generate(
+    task: Annotated[str, typer.Argument(help="Task family, see 'lfdc demo list'.")],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Scene file to write (.yaml).")],
+    seed: Annotated[int, typer.Option("--seed")] = 0,
+    robots: Annotated[int | None, typer.Option("--robots", min=1, max=10)] = None,
+) -> None:
+    """Write a random scene of TASK (same seed, same scene)."""
+    from lfdc.runtime.scene import generate_scene, save_scene
+
+    save_scene(generate_scene(task, seed, robots), out)
+    typer.echo(f"wrote {out}")
+
+
+@sim_app.command("view")
+def view(
+    scene_file: Annotated[Path, typer.Argument(help="Scene file (.yaml).")],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Video to write (.mp4).")],
+    seconds: Annotated[
+        float, typer.Option("--seconds", min=0.0, help="Simulated time with robots idle.")
+    ] = 3.0,
+    demo: Annotated[
+        bool, typer.Option("--demo", help="Drive the scene's task with its demonstrator.")
+    ] = False,
+    truth: Annotated[
+        Path | None, typer.Option("--truth", help="Replay the poses of a .truth.json run.")
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Teleoperator seed for --demo.")] = 0,
+) -> None:
+    """Render a scene (idle, demonstrated, or replayed from a run's poses) to an mp4."""
+    import cv2
+    import numpy as np
+
+    from lfdc.runtime.camera import OverheadCamera
+    from lfdc.runtime.scene import load_scene
+    from lfdc.runtime.world import World, WorldState
+
+    scene = load_scene(scene_file)
+    if out.suffix.lower() != ".mp4":
+        raise LfdcError(f"{out}: the video must be an .mp4 file")
+    cam = OverheadCamera(scene.camera, scene.table)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp.mp4", dir=out.parent)
+    os.close(fd)
+    size = (scene.camera.width_px, scene.camera.height_px)
+    writer = cv2.VideoWriter(tmp, cv2.VideoWriter.fourcc(*"mp4v"), scene.camera.fps, size)
+    frames = 0
+    try:
+        if not writer.isOpened():
+            raise VideoError(f"{out}: cannot open an mp4v video writer")
+        if truth is not None:
+            from lfdc.runtime.groundtruth import DemoGroundTruth
+
+            run = DemoGroundTruth.load(truth)
+            base = World(scene).state()
+            if [r.id for r in run.robots] != list(base.robot_ids) or [
+                o.id for o in run.objects
+            ] != [o.id for o in base.objects]:
+                raise LfdcError(f"{truth}: its robots and objects are not those of {scene_file}")
+            for k in range(run.frame_count):
+                rp = np.array([[r.x[k], r.y[k], r.theta[k]] for r in run.robots]).reshape(-1, 3)
+                op = np.array([[o.x[k], o.y[k], o.theta[k]] for o in run.objects]).reshape(-1, 3)
+                vis = tuple(o.visible[k] for o in run.objects)
+                state = WorldState(
+                    k / run.fps, base.robot_ids, rp, base.robot_sizes_m, base.marker_sides_m,
+                    base.objects, op, vis, base.zones,
+                )  # fmt: skip
+                writer.write(cam.render(state))
+                frames += 1
+        elif demo:
+            from lfdc.runtime.demonstrators import run_demo
+
+            def write(state: WorldState) -> None:
+                nonlocal frames
+                writer.write(cam.render(state))
+                frames += 1
+
+            run_demo(scene, seed, write)
+        else:
+            world = World(scene)
+            per_frame = max(1, round(1.0 / (scene.camera.fps * world.dt)))
+            for _ in range(max(1, round(seconds * scene.camera.fps))):
+                writer.write(cam.render(world.state()))
+                world.step(per_frame)
+                frames += 1
+        writer.release()
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, out)
+    except BaseException:
+        writer.release()
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    typer.echo(f"wrote {out} ({frames} frames)")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``sim`` command group to the ``lfdc`` app."""
+    app.add_typer(sim_app, name="sim")

@@ -1,0 +1,366 @@
+"""The scene file: one table top, its robots, objects, zones and camera.
+
+The recorder, the simulator and the executor all read the same :class:`Scene`, so a
+demonstration and its re-enactment start from the very same world. Units are SI; the table
+frame has its origin at the table's lower-left corner as seen in the image, x to the right,
+y up the image, headings in radians CCW from +x.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, field_validator, model_validator
+
+from lfdc.dsl.vocab import PALETTE_BGR, ColourName, Shape, StrictModel
+from lfdc.dsl.yamlio import (
+    Diagnostic,
+    atomic_write_text,
+    did_you_mean,
+    dump_yaml_text,
+    format_loc,
+    load_model,
+    model_to_yaml_tree,
+    node_position,
+)
+from lfdc.errors import SceneFileError
+
+TaskFamily = Literal[
+    "intruder_attack", "leader_follower", "object_transport", "object_rotate", "colour_sorting"
+]
+TASK_FAMILIES: tuple[str, ...] = (
+    "intruder_attack",
+    "leader_follower",
+    "object_transport",
+    "object_rotate",
+    "colour_sorting",
+)
+ArucoDictName = Literal[
+    "DICT_4X4_50",
+    "DICT_4X4_100",
+    "DICT_5X5_50",
+    "DICT_5X5_100",
+    "DICT_6X6_50",
+    "DICT_6X6_100",
+    "DICT_ARUCO_ORIGINAL",
+]
+ObjectKind = Literal["object", "intruder", "leader"]
+PosFloat = Annotated[float, Field(gt=0)]
+NonNegFloat = Annotated[float, Field(ge=0)]
+Point = tuple[float, float]
+
+# Largest robot id a marker may carry; 46..49 are the table corner markers.
+MAX_ROBOT_ID = 39
+CORNER_MARKER_IDS: dict[str, int] = {
+    "lower_left": 46,
+    "lower_right": 47,
+    "upper_right": 48,
+    "upper_left": 49,
+}
+CORNER_MARKER_SIDE_M = 0.05
+CORNER_MARKER_INSET_M = 0.035
+
+
+def _check_colour(value: str) -> str:
+    if value not in PALETTE_BGR:
+        raise ValueError(f"unknown colour '{value}'{did_you_mean(value, PALETTE_BGR)}")
+    return value
+
+
+class TableSpec(StrictModel):
+    """The table top: its size and the walls standing at its edge."""
+
+    width_m: PosFloat = 0.80
+    height_m: PosFloat = 0.60
+    wall_thickness_m: PosFloat = 0.02
+
+
+class EffectsSpec(StrictModel):
+    """Camera imperfections, all drawn from ``seed`` so a video can be made again bit for bit."""
+
+    seed: int = 0
+    noise_sigma: Annotated[float, Field(ge=0, le=50)] = 0.0
+    blur_sigma_px: Annotated[float, Field(ge=0, le=5)] = 0.0
+    # Fraction of brightness lost across the image by a linear light gradient.
+    lighting_gradient: Annotated[float, Field(ge=0, le=0.8)] = 0.0
+    # Largest displacement (px) of an image corner by the perspective warp of a slight tilt.
+    tilt_px: Annotated[float, Field(ge=0, le=30)] = 0.0
+
+
+class CameraSpec(StrictModel):
+    """The overhead camera: image size, frame rate, marker dictionary and effects."""
+
+    width_px: Annotated[int, Field(ge=32, le=4096)] = 640
+    height_px: Annotated[int, Field(ge=32, le=4096)] = 480
+    fps: PosFloat = 30.0
+    margin_px: Annotated[int, Field(ge=0, le=400)] = 40
+    dictionary: ArucoDictName = "DICT_4X4_50"
+    effects: EffectsSpec = EffectsSpec()
+
+
+class RobotParams(StrictModel):
+    """A Hamster-like differential-drive robot (defaults from the paper's platform)."""
+
+    size_m: PosFloat = 0.04
+    wheel_base_m: PosFloat = 0.03
+    max_wheel_speed_mps: PosFloat = 0.15
+    max_wheel_accel_mps2: PosFloat = 1.0
+    mass_kg: PosFloat = 0.1
+    # Largest traction force (N) and torque (N m) the wheels can put on the ground.
+    drive_force_n: PosFloat = 1.2
+    drive_torque_nm: PosFloat = 0.02
+    proximity_range_m: PosFloat = 0.10
+    marker_side_m: PosFloat = 0.030
+
+
+class RobotSpec(StrictModel):
+    """One robot's id (= its ArUco marker id) and start pose."""
+
+    id: Annotated[int, Field(ge=0, le=MAX_ROBOT_ID)]
+    x: float
+    y: float
+    theta: float = 0.0
+    params: RobotParams | None = None
+
+
+class CirclePath(StrictModel):
+    """A parametric arc: centre, radius, start angle and signed sweep (+ is CCW)."""
+
+    cx: float
+    cy: float
+    radius_m: PosFloat
+    start_rad: float = 0.0
+    sweep_rad: float = 2 * math.pi
+
+
+class LeaderPath(StrictModel):
+    """A leader's route at a constant speed: waypoints joined by straight segments, or an arc."""
+
+    waypoints: Annotated[list[Point], Field(min_length=2)] | None = None
+    circle: CirclePath | None = None
+    speed_mps: PosFloat = 0.04
+    start_s: NonNegFloat = 0.0
+    loop: bool = False
+
+    @model_validator(mode="after")
+    def _one_shape(self) -> LeaderPath:
+        if (self.waypoints is None) == (self.circle is None):
+            raise ValueError("a path needs exactly one of 'waypoints' or 'circle'")
+        return self
+
+    def points(self) -> list[Point]:
+        """The route as a polyline (an arc is sampled every ~3 degrees)."""
+        if self.waypoints is not None:
+            return list(self.waypoints)
+        c = self.circle
+        assert c is not None
+        n = max(2, math.ceil(abs(c.sweep_rad) / math.radians(3)) + 1)
+        angles = [c.start_rad + c.sweep_rad * k / (n - 1) for k in range(n)]
+        return [(c.cx + c.radius_m * math.cos(a), c.cy + c.radius_m * math.sin(a)) for a in angles]
+
+
+class ObjectSpec(StrictModel):
+    """A pushable object, an intruder (appears at ``appear_s``) or a leader (follows ``path``)."""
+
+    id: Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_\-]*$")]
+    kind: ObjectKind = "object"
+    shape: Shape = "box"
+    colour: ColourName
+    # Box side, cylinder diameter, or equilateral triangle side (m).
+    size_m: PosFloat
+    mass_kg: PosFloat = 0.15
+    # Coulomb coefficient against the table (also used between bodies).
+    friction: Annotated[float, Field(ge=0, le=2)] = 0.4
+    x: float
+    y: float
+    theta: float = 0.0
+    # A white dot towards the object's +theta side, so a camera can see its heading.
+    marked: bool = False
+    appear_s: NonNegFloat = 0.0
+    path: LeaderPath | None = None
+
+    @field_validator("colour")
+    @classmethod
+    def _known_colour(cls, value: str) -> str:
+        return _check_colour(value)
+
+    @model_validator(mode="after")
+    def _kind_fields(self) -> ObjectSpec:
+        if self.kind == "leader" and self.path is None:
+            raise ValueError("a leader needs a 'path'")
+        if self.kind != "leader" and self.path is not None:
+            raise ValueError("only a leader may have a 'path'")
+        return self
+
+
+class ZoneSpec(StrictModel):
+    """A flat coloured goal rectangle painted on the table (no physics)."""
+
+    id: Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_\-]*$")]
+    colour: ColourName
+    x: float
+    y: float
+    width_m: PosFloat
+    height_m: PosFloat
+
+    @field_validator("colour")
+    @classmethod
+    def _known_colour(cls, value: str) -> str:
+        return _check_colour(value)
+
+
+class Scene(StrictModel):
+    """Everything the simulator and the camera need to build one table top."""
+
+    version: Literal[1] = 1
+    task: TaskFamily | None = None
+    seed: int = 0
+    table: TableSpec = TableSpec()
+    camera: CameraSpec = CameraSpec()
+    robot_defaults: RobotParams = RobotParams()
+    robots: list[RobotSpec] = Field(default_factory=list)
+    objects: list[ObjectSpec] = Field(default_factory=list)
+    zones: list[ZoneSpec] = Field(default_factory=list)
+
+    def robot_params(self, robot: RobotSpec) -> RobotParams:
+        """The robot's own parameters, or the scene's defaults."""
+        return robot.params or self.robot_defaults
+
+
+# --- geometry shared with the world and the camera ----------------------------------------
+
+
+def object_outline(shape: str, size_m: float, x: float, y: float, theta: float) -> list[Point]:
+    """Footprint polygon (CCW, table metres); a cylinder is a 32-gon."""
+    c, s = math.cos(theta), math.sin(theta)
+    if shape == "box":
+        h = size_m / 2
+        local = [(h, h), (-h, h), (-h, -h), (h, -h)]
+    elif shape == "triangle":
+        r = size_m / math.sqrt(3)  # circumradius; one vertex points along +theta
+        local = [
+            (r * math.cos(a), r * math.sin(a)) for a in (0.0, 2 * math.pi / 3, 4 * math.pi / 3)
+        ]
+    else:
+        r = size_m / 2
+        local = [
+            (r * math.cos(a), r * math.sin(a)) for a in (2 * math.pi * k / 32 for k in range(32))
+        ]
+    return [(x + c * px - s * py, y + s * px + c * py) for px, py in local]
+
+
+def _overlap(a: list[Point], b: list[Point], tol: float = 1e-4) -> bool:
+    """Separating-axis test for two convex polygons; touching within ``tol`` is not overlap."""
+    for poly in (a, b):
+        for i in range(len(poly)):
+            x1, y1 = poly[i]
+            x2, y2 = poly[(i + 1) % len(poly)]
+            nx, ny = y2 - y1, x1 - x2
+            norm = math.hypot(nx, ny) or 1.0
+            nx, ny = nx / norm, ny / norm
+            pa = [nx * px + ny * py for px, py in a]
+            pb = [nx * px + ny * py for px, py in b]
+            if max(pa) <= min(pb) + tol or max(pb) <= min(pa) + tol:
+                return False
+    return True
+
+
+def semantic_problems(scene: Scene) -> list[tuple[tuple[int | str, ...], str]]:
+    """What pydantic cannot see: duplicate ids, bodies off the table or inside each other."""
+    problems: list[tuple[tuple[int | str, ...], str]] = []
+    w, h = scene.table.width_m, scene.table.height_m
+    bodies: list[tuple[tuple[int | str, ...], str, list[Point]]] = []
+    seen_robot: set[int] = set()
+    for i, robot in enumerate(scene.robots):
+        if robot.id in seen_robot:
+            problems.append((("robots", i, "id"), f"duplicate robot id {robot.id}"))
+        seen_robot.add(robot.id)
+        size = scene.robot_params(robot).size_m
+        bodies.append(
+            (
+                ("robots", i),
+                f"robot {robot.id}",
+                object_outline("box", size, robot.x, robot.y, robot.theta),
+            )
+        )
+    seen_obj: set[str] = set()
+    for i, obj in enumerate(scene.objects):
+        if obj.id in seen_obj:
+            problems.append((("objects", i, "id"), f"duplicate object id '{obj.id}'"))
+        seen_obj.add(obj.id)
+        bodies.append(
+            (
+                ("objects", i),
+                f"object '{obj.id}'",
+                object_outline(obj.shape, obj.size_m, obj.x, obj.y, obj.theta),
+            )
+        )
+        if obj.path is not None:
+            kind = "waypoints" if obj.path.waypoints is not None else "circle"
+            for k, (px, py) in enumerate(obj.path.points()):
+                if not (0 <= px <= w and 0 <= py <= h):
+                    problems.append(
+                        (
+                            ("objects", i, "path", kind, k)
+                            if kind == "waypoints"
+                            else ("objects", i, "path", kind),
+                            f"waypoint ({px:g}, {py:g}) is outside the {w:g} x {h:g} m table",
+                        )
+                    )
+    for j, zone in enumerate(scene.zones):
+        if not (
+            zone.width_m / 2 <= zone.x <= w - zone.width_m / 2
+            and zone.height_m / 2 <= zone.y <= h - zone.height_m / 2
+        ):
+            problems.append(
+                (("zones", j), f"zone '{zone.id}' is not inside the {w:g} x {h:g} m table")
+            )
+    for loc, name, poly in bodies:
+        if any(not (-1e-9 <= px <= w + 1e-9 and -1e-9 <= py <= h + 1e-9) for px, py in poly):
+            problems.append(((*loc, "x"), f"{name} is outside the {w:g} x {h:g} m table"))
+    for a in range(len(bodies)):
+        for b in range(a + 1, len(bodies)):
+            if _overlap(bodies[a][2], bodies[b][2]):
+                problems.append(((*bodies[b][0], "x"), f"{bodies[b][1]} overlaps {bodies[a][1]}"))
+    return problems
+
+
+def check_scene(scene: Scene, doc: Any = None, filename: str = "<scene>") -> None:
+    """Raise :class:`SceneFileError` listing every semantic problem, each at its line."""
+    problems = semantic_problems(scene)
+    if not problems:
+        return
+    diags = []
+    for loc, message in problems:
+        line, col = node_position(doc, loc) if doc is not None else (1, 1)
+        diags.append(Diagnostic(filename, line, col, format_loc(loc), message))
+    raise SceneFileError([str(d) for d in sorted(diags, key=lambda d: (d.line, d.col))])
+
+
+def load_scene(path: str | os.PathLike[str]) -> Scene:
+    """Read and check a scene file; every problem is reported as ``file:line:col: field: msg``."""
+    scene, doc = load_model(path, Scene, SceneFileError)
+    check_scene(scene, doc, str(path))
+    return scene
+
+
+def scene_to_yaml(scene: Scene) -> str:
+    """The scene as YAML text (defaults left out)."""
+    return dump_yaml_text(model_to_yaml_tree(scene), header="lfdc scene (units: m, kg, s, rad)")
+
+
+def save_scene(scene: Scene, path: str | os.PathLike[str]) -> Path:
+    """Check, then write atomically; an impossible scene is never written."""
+    check_scene(scene, None, str(path))
+    atomic_write_text(path, scene_to_yaml(scene))
+    return Path(path)
+
+
+def generate_scene(task: str, seed: int, robots: int | None = None) -> Scene:
+    """A random scene of one task family; the same (task, seed, robots) gives the same scene."""
+    from lfdc.runtime.scene_generate import generate
+
+    return generate(task, seed, robots)

@@ -1,0 +1,13 @@
+robots:
+  - id: 0
+    x: 0.20
+    y: 0.30
+  - id: 1
+    x: 0.50
+    y: 0.30
+objects:
+  - id: box
+    colour: red
+    size_m: 0.08
+    x: 0.53
+    y: 0.32

@@ -1,0 +1,5 @@
+robots:
+  - id: 0
+    x: 0.20
+    y: 0.30
+    heading: 1.0
