@@ -18,19 +18,12 @@ from typing import Any
 import numpy as np
 import pymunk
 
+from lfdc.angles import wrap_angle
 from lfdc.runtime.scene import LeaderPath, ObjectSpec, RobotParams, Scene, ZoneSpec
 
 GRAVITY_MPS2 = 9.81
 PHYSICS_DT_S = 1.0 / 60.0
 LEADER_MAX_TURN_RADPS = 2.0
-
-
-def wrap_angle(a: float) -> float:
-    """An angle in (-pi, pi]."""
-    w = math.fmod(a + math.pi, 2 * math.pi)
-    if w <= 0:
-        w += 2 * math.pi
-    return w - math.pi
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lfdc.angles import wrap_angle
+
 
 @dataclass(frozen=True)
 class DriveLimits:
@@ -40,11 +42,6 @@ class PDGains:
     k_p_heading: float = 6.0
     k_d_heading: float = 0.05
     turn_in_place_rad: float = 0.6
-
-
-def wrap(angle: np.ndarray) -> np.ndarray:
-    """Wrap radians to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
 
 
 def wheel_speeds(v: np.ndarray, omega: np.ndarray, limits: DriveLimits) -> np.ndarray:
@@ -80,7 +77,7 @@ def unicycle_step(
     out = poses.astype(float).copy()
     out[:, 0] += dx
     out[:, 1] += dy
-    out[:, 2] = wrap(theta + dtheta)
+    out[:, 2] = wrap_angle(theta + dtheta)
     return out
 
 
@@ -129,17 +126,17 @@ class PDController:
         delta = goal_xy - poses[:, :2]
         distance = np.hypot(delta[:, 0], delta[:, 1])
         at_position = distance <= position_tolerance_m
-        bearing = wrap(np.arctan2(delta[:, 1], delta[:, 0]) - poses[:, 2])
+        bearing = wrap_angle(np.arctan2(delta[:, 1], delta[:, 0]) - poses[:, 2])
         backwards = reverse & (np.abs(bearing) > 0.5 * np.pi)
-        bearing = np.where(backwards, wrap(bearing + np.pi), bearing)
+        bearing = np.where(backwards, wrap_angle(bearing + np.pi), bearing)
         has_heading = ~np.isnan(goal_heading)
         heading_error = np.where(
-            has_heading, wrap(np.where(has_heading, goal_heading, 0.0) - poses[:, 2]), 0.0
+            has_heading, wrap_angle(np.where(has_heading, goal_heading, 0.0) - poses[:, 2]), 0.0
         )
         turning = at_position & has_heading  # final alignment, in place
         error = np.where(turning, heading_error, bearing)
         previous = np.where(self._previous_mode == turning, self._previous_error, np.nan)
-        rate = wrap(error - previous) / max(dt_s, 1e-6)
+        rate = wrap_angle(error - previous) / max(dt_s, 1e-6)
         rate[np.isnan(rate)] = 0.0
         omega = g.k_p_heading * error + g.k_d_heading * rate
         speed = np.minimum(

@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from lfdc.angles import wrap_angle
 from lfdc.runtime.scene import CirclePath, LeaderPath, ObjectSpec, RobotSpec, Scene, generate_scene
-from lfdc.runtime.world import World, wrap_angle
+from lfdc.runtime.world import World
 
 
 def _scene(robots: list[RobotSpec], objects: list[ObjectSpec] | None = None) -> Scene:

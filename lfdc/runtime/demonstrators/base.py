@@ -13,9 +13,10 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
+from lfdc.angles import wrap_angle
 from lfdc.runtime.demonstrators.teleop import Teleop, detour, support, unit
 from lfdc.runtime.scene import ObjectSpec, Scene
-from lfdc.runtime.world import World, wrap_angle
+from lfdc.runtime.world import World
 
 CONTROL_EVERY = 3  # physics steps per control tick (20 Hz)
 Tick = tuple[tuple[float, float], str | None, str | None]  # wheels, skill, target

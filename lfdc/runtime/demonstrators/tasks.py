@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
+from lfdc.angles import wrap_angle
 from lfdc.runtime.demonstrators.base import IDLE, Demonstrator, Program, angle_of
 from lfdc.runtime.demonstrators.teleop import unit
-from lfdc.runtime.world import wrap_angle
 
 RING_RADIUS_M = 0.12
 FOLLOW_SPACING_M = 0.08

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
+from lfdc.angles import wrap_angle
 from lfdc.runtime.scene import object_outline
-from lfdc.runtime.world import wrap_angle
 
 Vec = np.ndarray
 

@@ -18,12 +18,6 @@ ROBOT_RADIUS_M = 0.022
 DEFAULT_TABLE_SIZE_M = (0.80, 0.60)
 
 
-def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
-    """Wrap radians to (-pi, pi] (the lead's heading convention)."""
-    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
-    return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
-
-
 def rotation(theta: float) -> np.ndarray:
     """2x2 rotation matrix for ``theta`` radians CCW."""
     c, s = math.cos(theta), math.sin(theta)

@@ -20,13 +20,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from lfdc.angles import wrap_angle
 from lfdc.errors import PlanError
 from lfdc.runtime.planner.feasibility import where
 from lfdc.runtime.planner.geometry import (
     DEFAULT_TABLE_SIZE_M,
     ROBOT_RADIUS_M,
     points_in_table,
-    wrap_angle,
 )
 from lfdc.runtime.planner.ring import IPOPT_SILENT
 
