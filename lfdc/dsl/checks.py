@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import itertools
 from collections import defaultdict
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 import networkx as nx
 
+from lfdc.dsl import entities as ent
 from lfdc.dsl.goals import goal_references
-from lfdc.dsl.graph import TaskGraph
+from lfdc.dsl.graph import Keypoint, Segment, TaskGraph
 from lfdc.dsl.yamlio import did_you_mean
 from lfdc.skills_lib.registry import SkillRegistry
 
@@ -52,7 +53,9 @@ def check_task(task: TaskGraph, registry: SkillRegistry) -> list[Problem]:
 
 def _duplicate_ids(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
     seen: dict[str, str] = {"table": "the built-in table frame"}
-    groups: list[tuple[str, list]] = [
+    groups: list[
+        tuple[str, Sequence[ent.Role | ent.ObjectEntity | ent.ZoneEntity | ent.ReferenceFrame]]
+    ] = [
         ("entities.roles", task.entities.roles),
         ("entities.objects", task.entities.objects),
         ("entities.zones", task.entities.zones),
@@ -67,23 +70,27 @@ def _duplicate_ids(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
                 )
             else:
                 seen[item.id] = where
-    for name, items in (("keypoints", task.keypoints), ("segments", task.segments)):
+    numbered: list[tuple[str, Sequence[Keypoint | Segment]]] = [
+        ("keypoints", task.keypoints),
+        ("segments", task.segments),
+    ]
+    for name, things in numbered:
         first: dict[str, int] = {}
-        for i, item in enumerate(items):
-            if item.id in first:
+        for i, thing in enumerate(things):
+            if thing.id in first:
                 yield Problem(
                     (name, i, "id"),
-                    f"duplicate {name[:-1]} id '{item.id}' (also {name}[{first[item.id]}])",
+                    f"duplicate {name[:-1]} id '{thing.id}' (also {name}[{first[thing.id]}])",
                 )
             else:
-                first[item.id] = i
+                first[thing.id] = i
 
 
 def _loc(prefix: str, *rest: int | str) -> Loc:
     return (*prefix.split("."), *rest)
 
 
-def _unknown(kind: str, name: str, known: dict[str, object] | list[str]) -> str:
+def _unknown(kind: str, name: str, known: Iterable[str]) -> str:
     return f"unknown {kind} '{name}'{did_you_mean(name, list(known))}"
 
 
@@ -269,8 +276,8 @@ def _graph(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
             if seg.id in position:
                 by_role[role].append(seg.id)
     reported: set[frozenset[str]] = set()
-    for role, names in by_role.items():
-        ordered = sorted(dict.fromkeys(names), key=position.__getitem__)
+    for role, role_segments in by_role.items():
+        ordered = sorted(dict.fromkeys(role_segments), key=position.__getitem__)
         for a, b in itertools.pairwise(ordered):
             if not nx.has_path(graph, a, b) and frozenset((a, b)) not in reported:
                 reported.add(frozenset((a, b)))

@@ -16,7 +16,7 @@ from lfdc.dsl.goals import Goal, Vec2
 from lfdc.dsl.header import CompileSettings, SourceDemo
 from lfdc.dsl.vocab import StrictModel
 
-FORMAT_VERSION = 1
+FORMAT_VERSION: Literal[1] = 1
 
 Identifier = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
 SkillRef = Annotated[

@@ -126,8 +126,8 @@ def parse_task_text(text: str, filename: str = "<text>") -> TaskDocument:
 
 def validate_task_file(
     path: str | os.PathLike[str], registry: SkillRegistry | None = None
-) -> list[Diagnostic | str]:
-    """Schema and semantic problems of a task file; empty when it is clean."""
+) -> list[object]:
+    """Schema and semantic problems of a task file (each prints as one line); empty when clean."""
     try:
         doc = load_task(path)
     except TaskFileError as exc:
