@@ -17,6 +17,7 @@ $(VENV)/.installed: pyproject.toml
 lint: setup
 	$(VENV)/bin/ruff check lfdc tests bench
 	$(VENV)/bin/ruff format --check lfdc tests bench
+	$(VENV)/bin/mypy lfdc/dsl
 
 test: lint
 	$(PY) -m pytest
