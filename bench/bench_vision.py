@@ -1,0 +1,257 @@
+"""Vision tracking benchmark: speed and accuracy against exact ground truth.
+
+Two sources of video, both real mp4v files: demos recorded by the simulator
+(``lfdc.runtime.demonstrators.record_demo``, truth in ``<video>.truth.json``), and
+``lfdc.compiler.vision.synthetic`` scenes (which add a hand-sized occluder the simulator's
+camera does not draw). Each is tracked with ``track_video`` end to end (decode + detect +
+track, both passes) and compared with its truth. Writes ``bench/results/vision.json``.
+
+    python bench/bench_vision.py [--frames 300] [--robots 4] [--repeats 3]
+
+Targets (issue 4): robot position RMS <= 5 mm, heading <= 2 deg, object position <= 5 mm,
+robots tracked in >= 99 % of frames (>= 95 % with heavy camera effects), >= 300 frames/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from lfdc.compiler.tracks import Tracks
+from lfdc.compiler.vision import default_profile, track_video
+from lfdc.compiler.vision.synthetic import (
+    HEAVY,
+    Effects,
+    Renderer,
+    SynthScene,
+    demo_scene,
+    write_video,
+)
+
+RESULTS = Path(__file__).resolve().parent / "results" / "vision.json"
+
+
+def accuracy(tracks: Tracks, scene: SynthScene) -> dict[str, float]:
+    """RMS errors and tracked fractions against the scene's truth."""
+    pos, ang, valid = [], [], []
+    for rid, truth in scene.robots.items():
+        try:
+            r = tracks.robot(rid)
+        except KeyError:
+            valid.append(np.zeros(scene.n_frames, bool))
+            continue
+        v = r.valid
+        pos.append(np.hypot(r.x[v] - truth[v, 0], r.y[v] - truth[v, 1]))
+        ang.append(np.angle(np.exp(1j * (r.theta[v] - truth[v, 2]))))
+        valid.append(v)
+    all_valid = np.stack(valid)
+    obj_err = []
+    obj_valid = []
+    for o in scene.objects:
+        kind = "zone" if o.zone else "object"
+        cands = [t for t in tracks.objects if t.colour == o.colour and t.kind == kind]
+        if not cands:
+            obj_valid.append(0.0)
+            continue
+        t = max(cands, key=lambda c: c.valid.sum())
+        v = t.valid
+        obj_err.append(np.hypot(t.x[v] - o.x[v], t.y[v] - o.y[v]))
+        obj_valid.append(float(v.mean()))
+    p = np.concatenate(pos) if pos else np.array([np.nan])
+    a = np.concatenate(ang) if ang else np.array([np.nan])
+    oe = np.concatenate(obj_err) if obj_err else np.array([np.nan])
+    return {
+        "robot_pos_rms_mm": 1000 * float(np.sqrt(np.mean(p**2))),
+        "robot_heading_rms_deg": math.degrees(float(np.sqrt(np.mean(a**2)))),
+        "robot_frames_tracked": float(all_valid.mean()),
+        "frames_all_robots_tracked": float(all_valid.all(axis=0).mean()),
+        "robot_frames_observed": float(np.mean([r.observed.mean() for r in tracks.robots]))
+        if tracks.robots
+        else 0.0,
+        "object_pos_rms_mm": 1000 * float(np.sqrt(np.mean(oe**2))),
+        "object_frames_tracked_min": float(min(obj_valid)) if obj_valid else 0.0,
+        "object_tracks": len([t for t in tracks.objects if t.kind != "zone"]),
+        "zone_tracks": len(tracks.zones),
+    }
+
+
+def run_case(
+    name: str, effects: Effects, tilt_px: float, frames: int, robots: int, repeats: int, tmp: Path
+) -> dict:
+    """Render, write, then time ``repeats`` end-to-end runs (best and median)."""
+    scene = demo_scene(n_frames=frames, n_robots=robots, effects=effects, tilt_px=tilt_px)
+    path = write_video(tmp / f"{name}.mp4", Renderer(scene, default_profile()).frames(), scene.fps)
+    times: list[float] = []
+    cpu: list[float] = []
+    tracks = None
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        tracks = track_video(path)
+        times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    assert tracks is not None
+    cap = cv2.VideoCapture(str(path))
+    t0 = time.perf_counter()
+    n = 0
+    while cap.read()[0]:
+        n += 1
+    decode_s = time.perf_counter() - t0
+    out = {
+        "frames": frames,
+        "robots": robots,
+        "effects": effects.__dict__,
+        "tilt_px": tilt_px,
+        "fps_best": frames / min(times),
+        "fps_median": frames / float(np.median(times)),
+        "cpu_fps_best": frames / min(cpu),
+        "decode_only_fps": n / decode_s,
+        "realtime_factor_best": frames / min(times) / scene.fps,
+    }
+    out.update(accuracy(tracks, scene))
+    return out
+
+
+def sim_truth_accuracy(tracks: Tracks, truth) -> dict[str, float]:
+    """The same metrics against a simulator truth file."""
+    frames = truth.frame_count
+    robots = {r.id: np.column_stack([r.x, r.y, r.theta]).astype(float) for r in truth.robots}
+    objects = []
+    for o in truth.objects:
+        objects.append((o.colour, False, np.asarray(o.x), np.asarray(o.y), np.asarray(o.visible)))
+    scene = SynthScene(n_frames=frames, robots=robots, objects=[])
+    out = accuracy(tracks, scene)
+    errs, tracked = [], []
+    for colour, _, x, y, vis in objects:
+        cands = [t for t in tracks.objects if t.colour == colour and t.kind != "zone"]
+        if not cands:
+            tracked.append(0.0)
+            continue
+        t = max(cands, key=lambda c: (c.valid & vis).sum())
+        v = t.valid & vis
+        errs.append(np.hypot(t.x[v] - x[v], t.y[v] - y[v]))
+        tracked.append(float(v.sum() / max(vis.sum(), 1)))
+    e = np.concatenate(errs) if errs else np.array([np.nan])
+    out["object_pos_rms_mm"] = 1000 * float(np.sqrt(np.mean(e**2)))
+    out["object_frames_tracked_min"] = float(min(tracked)) if tracked else 0.0
+    zerr = []
+    for z in truth.zones:
+        found = [t for t in tracks.zones if t.colour == z.colour]
+        zerr.append(min((math.hypot(t.x[0] - z.x, t.y[0] - z.y) for t in found), default=math.inf))
+    out["zone_pos_max_mm"] = 1000 * max(zerr) if zerr else 0.0
+    out["zones_expected"] = len(truth.zones)
+    return out
+
+
+def run_sim_case(task: str, effects: dict | None, repeats: int, tmp: Path) -> dict:
+    """Record one simulator demo, then time ``repeats`` end-to-end runs."""
+    from lfdc.runtime.demonstrators import record_demo
+    from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
+    from lfdc.runtime.scene import EffectsSpec
+
+    fx = EffectsSpec(**effects) if effects else None
+    video = record_demo(task, 1, None, tmp / f"{task}.mp4", effects=fx)
+    truth = DemoGroundTruth.load(truth_path_for(video))
+    times: list[float] = []
+    cpu: list[float] = []
+    tracks = None
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        tracks = track_video(video)
+        times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    assert tracks is not None
+    n = truth.frame_count
+    out = {
+        "source": "simulator",
+        "task": task,
+        "frames": n,
+        "robots": len(truth.robots),
+        "effects": effects or {},
+        "fps_best": n / min(times),
+        "fps_median": n / float(np.median(times)),
+        "cpu_fps_best": n / min(cpu),
+        "realtime_factor_best": n / min(times) / truth.fps,
+    }
+    out.update(sim_truth_accuracy(tracks, truth))
+    return out
+
+
+SIM_HEAVY = {
+    "seed": 3,
+    "noise_sigma": 8.0,
+    "blur_sigma_px": 1.0,
+    "lighting_gradient": 0.4,
+    "tilt_px": 8.0,
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--robots", type=int, default=4)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args()
+    cases = {
+        "clean": (Effects(), 0.0),
+        "tilted_noisy": (Effects(noise_sigma=4.0, blur_px=3, uneven_light=0.15), 6.0),
+        "heavy": (HEAVY, 6.0),
+    }
+    results = {}
+    with tempfile.TemporaryDirectory() as d:
+        try:
+            import lfdc.runtime.demonstrators  # noqa: F401
+
+            have_sim = True
+        except ImportError:
+            have_sim = False
+        if have_sim:
+            for task in ("object_transport", "intruder_attack", "colour_sorting"):
+                for fx_name, fx in (("clean", None), ("heavy", SIM_HEAVY)):
+                    name = f"sim_{task}_{fx_name}"
+                    results[name] = run_sim_case(task, fx, args.repeats, Path(d))
+                    _print(name, results[name])
+        for name, (fx, tilt) in cases.items():
+            key = f"synth_{name}"
+            results[key] = run_case(name, fx, tilt, args.frames, args.robots, args.repeats, Path(d))
+            _print(key, results[key])
+    report = {
+        "note": "fps: wall-clock, end to end (decode + both passes + tracking), best of "
+        "repeats; cpu_fps: frames per CPU-second of this process (both threads), less "
+        "sensitive to other jobs on the 2 shared cores",
+        "machine": {
+            "cpus": os.cpu_count(),
+            "load_average_1m_at_end": os.getloadavg()[0],
+            "python": platform.python_version(),
+            "opencv": cv2.__version__,
+        },
+        "resolution": [640, 480],
+        "video_fps": 30,
+        "cases": results,
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(report, indent=2) + "\n")
+    print(f"wrote {args.out}")
+
+
+def _print(name: str, r: dict) -> None:
+    print(
+        f"{name:>30}: {r['fps_best']:.0f} fps (median {r['fps_median']:.0f}, "
+        f"per CPU-second {r['cpu_fps_best']:.0f}), "
+        f"robot {r['robot_pos_rms_mm']:.2f} mm / {r['robot_heading_rms_deg']:.2f} deg, "
+        f"tracked {100 * r['robot_frames_tracked']:.1f} %, object {r['object_pos_rms_mm']:.2f} mm",
+        flush=True,
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,127 @@
+"""ArUco marker detection, configured from a camera profile (OpenCV 5 API)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from lfdc.compiler.vision.profile import ArucoSpec, CameraProfile
+from lfdc.errors import VisionError
+
+_REFINE = {
+    "none": cv2.aruco.CORNER_REFINE_NONE,
+    "subpix": cv2.aruco.CORNER_REFINE_SUBPIX,
+    "contour": cv2.aruco.CORNER_REFINE_CONTOUR,
+    "apriltag": cv2.aruco.CORNER_REFINE_APRILTAG,
+}
+
+
+@dataclass(frozen=True)
+class MarkerDetections:
+    """Markers found in one image: ``ids`` (n,), ``corners_px`` (n, 4, 2) in OpenCV order."""
+
+    ids: np.ndarray
+    corners_px: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.ids.shape[0])
+
+    def as_dict(self) -> dict[int, np.ndarray]:
+        """id -> corners; of repeated ids the last one wins (use for unique markers only)."""
+        return {int(i): c for i, c in zip(self.ids, self.corners_px, strict=True)}
+
+
+def load_dictionary(name: str, base_dir: str | Path | None = None) -> cv2.aruco.Dictionary:
+    """An OpenCV predefined dictionary by name, or a custom one from a ``.yml`` file."""
+    if name.startswith("DICT_"):
+        code = getattr(cv2.aruco, name, None)
+        if not isinstance(code, int):
+            raise VisionError(f"unknown ArUco dictionary '{name}' (expected e.g. DICT_4X4_50)")
+        return cv2.aruco.getPredefinedDictionary(code)
+    path = Path(name)
+    if not path.is_absolute() and base_dir is not None:
+        path = Path(base_dir) / path
+    if not path.is_file():
+        raise VisionError(f"{path}: ArUco dictionary file not found")
+    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
+    dictionary = cv2.aruco.Dictionary()
+    ok = fs.isOpened() and dictionary.readDictionary(fs.root())
+    fs.release()
+    if not ok:
+        raise VisionError(f"{path}: not an ArUco dictionary file (nmarkers, markersize, marker_i)")
+    return dictionary
+
+
+def detector_parameters(spec: ArucoSpec) -> cv2.aruco.DetectorParameters:
+    """DetectorParameters from the profile's tuning."""
+    params = cv2.aruco.DetectorParameters()
+    params.cornerRefinementMethod = _REFINE[spec.corner_refinement]
+    params.perspectiveRemoveIgnoredMarginPerCell = spec.perspective_remove_ignored_margin_per_cell
+    params.errorCorrectionRate = spec.error_correction_rate
+    params.adaptiveThreshWinSizeMin = spec.adaptive_thresh_win_size_min
+    params.adaptiveThreshWinSizeMax = max(
+        spec.adaptive_thresh_win_size_max, spec.adaptive_thresh_win_size_min
+    )
+    params.adaptiveThreshWinSizeStep = spec.adaptive_thresh_win_size_step
+    params.minMarkerPerimeterRate = spec.min_marker_perimeter_rate
+    return params
+
+
+class MarkerDetector:
+    """Finds the markers of one dictionary in grey images, whole or in regions."""
+
+    def __init__(self, profile: CameraProfile) -> None:
+        dictionary = load_dictionary(profile.aruco.dictionary, profile.base_dir)
+        self._detector = cv2.aruco.ArucoDetector(dictionary, detector_parameters(profile.aruco))
+        # Regions are small, so the perimeter rate (relative to the image) must be rescaled.
+        self._roi_params = detector_parameters(profile.aruco)
+        self._roi_detector = cv2.aruco.ArucoDetector(dictionary, self._roi_params)
+        self._full_rate = profile.aruco.min_marker_perimeter_rate
+
+    def detect(self, gray: np.ndarray) -> MarkerDetections:
+        """Markers in the whole image."""
+        corners, ids, _ = self._detector.detectMarkers(gray)
+        return _pack(corners, ids)
+
+    def detect_in(
+        self, gray: np.ndarray, rois: list[tuple[int, int, int, int]]
+    ) -> MarkerDetections:
+        """Markers in regions ``(x0, y0, x1, y1)`` only; corners are in full-image pixels.
+
+        ``gray`` may also be a BGR frame: then only the regions are converted.
+        """
+        h, w = gray.shape[:2]
+        all_ids: list[np.ndarray] = []
+        all_corners: list[np.ndarray] = []
+        for x0, y0, x1, y1 in rois:
+            crop = gray[y0:y1, x0:x1]
+            if crop.size == 0:
+                continue
+            if crop.ndim == 3:
+                crop = cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY)
+            # Same absolute minimum marker perimeter as in the full image.
+            rate = self._full_rate * max(h, w) / max(crop.shape)
+            self._roi_params.minMarkerPerimeterRate = min(rate, 3.9)
+            self._roi_detector.setDetectorParameters(self._roi_params)
+            corners, ids, _ = self._roi_detector.detectMarkers(crop)
+            found = _pack(corners, ids)
+            if len(found):
+                all_ids.append(found.ids)
+                all_corners.append(found.corners_px + np.array([x0, y0], dtype=np.float64))
+        if not all_ids:
+            return _pack((), None)
+        ids_cat = np.concatenate(all_ids)
+        corners_cat = np.concatenate(all_corners)
+        # Overlapping regions can report a marker twice: keep the first of each id.
+        _, first = np.unique(ids_cat, return_index=True)
+        return MarkerDetections(ids_cat[first], corners_cat[first])
+
+
+def _pack(corners: object, ids: np.ndarray | None) -> MarkerDetections:
+    if ids is None or len(ids) == 0:
+        return MarkerDetections(np.zeros(0, dtype=np.int64), np.zeros((0, 4, 2), dtype=np.float64))
+    c = np.asarray(corners, dtype=np.float64).reshape(-1, 4, 2)
+    return MarkerDetections(np.asarray(ids, dtype=np.int64).reshape(-1), c)

@@ -1,0 +1,135 @@
+"""Motion filtering and dropout bridging, shared by the robot and object trackers."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+
+class ConstantVelocityKalman:
+    """A 2-D constant-velocity Kalman filter, state ``[x, y, vx, vy]`` in metres and m/s.
+
+    ``accel_sigma`` (m/s^2) is the white-acceleration noise: pushed boxes start and stop
+    within a few frames, so it is generous.
+    """
+
+    def __init__(
+        self, x: float, y: float, dt: float, accel_sigma: float = 2.0, pos_sigma: float = 0.002
+    ) -> None:
+        self.dt = dt
+        self.state = np.array([x, y, 0.0, 0.0])
+        self.cov = np.diag([pos_sigma**2, pos_sigma**2, 0.05**2, 0.05**2])
+        f = np.eye(4)
+        f[0, 2] = f[1, 3] = dt
+        self._f = f
+        q1 = np.array([[dt**4 / 4, dt**3 / 2], [dt**3 / 2, dt**2]]) * accel_sigma**2
+        q = np.zeros((4, 4))
+        q[np.ix_([0, 2], [0, 2])] = q1
+        q[np.ix_([1, 3], [1, 3])] = q1
+        self._q = q
+
+    def predict(self) -> np.ndarray:
+        """Advance one frame; returns the predicted position."""
+        self.state = self._f @ self.state
+        self.cov = self._f @ self.cov @ self._f.T + self._q
+        return self.state[:2]
+
+    @property
+    def position(self) -> np.ndarray:
+        """The current position estimate."""
+        return self.state[:2]
+
+    def update(self, x: float, y: float, sigma_m: float) -> None:
+        """Fuse a position measurement with standard deviation ``sigma_m``."""
+        s = self.cov[:2, :2] + np.eye(2) * sigma_m**2
+        k = self.cov[:, :2] @ np.linalg.inv(s)
+        self.state = self.state + k @ (np.array([x, y]) - self.state[:2])
+        self.cov = (np.eye(4) - k @ np.eye(2, 4)) @ self.cov
+
+
+def unwrap_to(angle: float, reference: float, period: float) -> float:
+    """``angle`` plus the multiple of ``period`` that brings it closest to ``reference``."""
+    if not math.isfinite(angle) or not math.isfinite(reference) or period <= 0:
+        return angle
+    return angle + period * round((reference - angle) / period)
+
+
+def bridge_gaps(
+    x: np.ndarray,
+    y: np.ndarray,
+    theta: np.ndarray,
+    have: np.ndarray,
+    max_gap: int,
+    static_tol_m: float,
+    theta_period: float = 2 * math.pi,
+) -> np.ndarray:
+    """Fill interior gaps in place by linear interpolation; returns the new valid mask.
+
+    A gap is bridged when it is at most ``max_gap`` frames long, or when the thing is at
+    the same place (within ``static_tol_m``) before and after it: a box hidden under a hand
+    for two seconds has not moved. ``theta`` is interpolated along the shorter way round
+    its ``theta_period``. Leading and trailing gaps stay invalid (never extrapolate).
+    """
+    valid = have.copy()
+    idx = np.flatnonzero(have)
+    if idx.size < 2:
+        return valid
+    for a, b in itertools.pairwise(idx):
+        gap = b - a - 1
+        if gap <= 0:
+            continue
+        moved = math.hypot(x[b] - x[a], y[b] - y[a])
+        if gap > max_gap and moved > static_tol_m:
+            continue
+        t = np.arange(1, gap + 1) / (gap + 1)
+        span = float(b - a)
+        for arr in (x, y):
+            # Cubic Hermite with end velocities measured over a few frames either side:
+            # a robot on an arc stays on it through a one-second hide; without them, linear.
+            va, vb = _end_velocity(arr, have, a, -1), _end_velocity(arr, have, b, +1)
+            chord = (arr[b] - arr[a]) / span
+            va = chord if va is None else va
+            vb = chord if vb is None else vb
+            h00, h10 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t
+            h01, h11 = -2 * t**3 + 3 * t**2, t**3 - t**2
+            arr[a + 1 : b] = h00 * arr[a] + h10 * span * va + h01 * arr[b] + h11 * span * vb
+        if math.isfinite(theta[a]) and math.isfinite(theta[b]):
+            tb = unwrap_to(theta[b], theta[a], theta_period)
+            theta[a + 1 : b] = theta[a] + (tb - theta[a]) * t
+        valid[a + 1 : b] = True
+    return valid
+
+
+def _end_velocity(
+    arr: np.ndarray, have: np.ndarray, at: int, direction: int, baseline: int = 6
+) -> float | None:
+    """Per-frame velocity at the gap end ``at`` from the frame ``baseline`` further out, if seen."""
+    other = at + direction * baseline
+    if (
+        not 0 <= other < len(arr)
+        or not have[other]
+        or not have[at + direction * np.arange(1, baseline)].all()
+    ):
+        return None
+    return float((arr[at] - arr[other]) / (at - other))
+
+
+def smooth_runs(theta: np.ndarray, have: np.ndarray, window: int) -> None:
+    """Savitzky-Golay (order 2) smoothing of an angle, in place, within each run of ``have``.
+
+    Angles are unwrapped first; runs shorter than the window are left as measured.
+    """
+    if window < 3:
+        return
+    window |= 1
+    idx = np.flatnonzero(have)
+    if idx.size < window:
+        return
+    breaks = np.flatnonzero(np.diff(idx) > 1)
+    for run in np.split(idx, breaks + 1):
+        if run.size >= window:
+            seg = np.unwrap(theta[run])
+            theta[run] = savgol_filter(seg, window, 2)

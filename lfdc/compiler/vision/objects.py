@@ -1,0 +1,331 @@
+"""Objects and goal zones by colour and shape: HSV thresholds, contours, templates.
+
+The :class:`Detector` protocol is the seam for a learned segmenter (the paper uses Mask
+R-CNN): anything that turns a frame and the pixel -> table map into
+:class:`ObjectDetection` values can replace :class:`ColourShapeDetector`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal, Protocol
+
+import cv2
+import numpy as np
+
+from lfdc.compiler.vision.homography import apply_homography, metres_per_pixel
+from lfdc.compiler.vision.profile import HsvRange, ObjectProfile
+
+Kind = Literal["object", "zone"]
+
+# Rotational symmetry of each template's footprint, radians (circle: heading undefined).
+SYMMETRY_RAD = {"rectangle": math.pi, "square": math.pi / 2, "triangle": 2 * math.pi / 3}
+
+
+@dataclass(frozen=True)
+class ObjectDetection:
+    """One object or zone seen in one frame, in table metres.
+
+    ``theta`` is the footprint's orientation folded into its symmetry (NaN for circles);
+    ``symmetry_rad`` says by how much it is ambiguous; ``heading`` resolves it when the
+    object carries a mark (a hole in its colour mask, off centre). ``fill`` is contour area over the
+    template's area: a low value means the object is partly hidden.
+    """
+
+    colour: str
+    shape: str
+    kind: Kind
+    x: float
+    y: float
+    theta: float
+    symmetry_rad: float
+    size_m: tuple[float, float]
+    area_m2: float
+    fill: float
+    centre_px: tuple[float, float]
+    # Absolute heading from a mark on the object (the simulator's white dot towards +theta),
+    # NaN when none is seen.
+    heading: float = math.nan
+
+
+class Detector(Protocol):
+    """Finds objects and zones in one BGR frame."""
+
+    def detect(
+        self, frame_bgr: np.ndarray, pixel_to_table: np.ndarray, *, with_zones: bool = True
+    ) -> list[ObjectDetection]:
+        """All objects (and, if ``with_zones``, goal zones) in the frame, in table metres."""
+        ...
+
+
+def _mask(
+    hsv: np.ndarray, hue: list[tuple[int, int]], sat: tuple[int, int], val: tuple[int, int]
+) -> np.ndarray:
+    out: np.ndarray | None = None
+    for lo, hi in hue:
+        m = cv2.inRange(hsv, (lo, sat[0], val[0]), (hi, sat[1], val[1]))
+        out = m if out is None else cv2.bitwise_or(out, m)
+    assert out is not None  # HsvRange guarantees at least one interval
+    return out
+
+
+def _fold(angle: float, period: float) -> float:
+    """``angle`` folded into [-period/2, period/2)."""
+    return (angle + period / 2) % period - period / 2
+
+
+class ColourShapeDetector:
+    """HSV thresholds per colour of the profile table, contours, best-fitting shape template.
+
+    Works on a ``downscale``-times smaller image (the masks only need the outline; centres
+    come from contour moments, which average the quantisation away).
+    """
+
+    def __init__(self, table: ObjectProfile, downscale: int = 2) -> None:
+        self.table = table
+        self.downscale = int(downscale)
+        self._kernel = np.ones((3, 3), np.uint8)
+        self._template_shape: dict[str, str] = {}
+        for name, shape in table.shapes.items():
+            self._template_shape.setdefault(shape.template, name)
+        self._min_fill = {s.template: s.min_fill for s in table.shapes.values()}
+        # Hue -> colour membership, to see which colours a blob holds with one product.
+        member = np.zeros((180, len(table.colours)), np.int64)
+        for ci, rng in enumerate(table.colours.values()):
+            for lo, hi in rng.hue:
+                member[lo : hi + 1, ci] = 1
+        self._hue_member = member
+        lows = [(r.sat[0], r.val[0]) for r in table.colours.values()]
+        self._obj_lo = (0, min(s for s, _ in lows), min(v for _, v in lows))
+        self._min_blob_px = 4
+        self._h_key: np.ndarray | None = None
+        self._inv = np.eye(3)
+        self._mpp = 1.0
+
+    def detect(
+        self, frame_bgr: np.ndarray, pixel_to_table: np.ndarray, *, with_zones: bool = True
+    ) -> list[ObjectDetection]:
+        """All objects (and, if ``with_zones``, the goal zones) in the frame.
+
+        Objects: one threshold at object saturation finds every coloured blob; the
+        per-colour thresholds then run only inside blobs whose hues hold that colour (most
+        of a table is grey). Zones are pale and static, so the caller asks for them on a
+        few frames only; they get whole-image per-colour thresholds.
+        """
+        ds = self.downscale
+        small = (
+            frame_bgr
+            if ds == 1
+            else cv2.resize(frame_bgr, None, fx=1 / ds, fy=1 / ds, interpolation=cv2.INTER_LINEAR)
+        )
+        hsv = cv2.cvtColor(small, cv2.COLOR_BGR2HSV)
+        if self._h_key is None or not np.array_equal(self._h_key, pixel_to_table):
+            self._h_key = pixel_to_table.copy()
+            self._inv = np.linalg.inv(pixel_to_table)
+            fh, fw = frame_bgr.shape[:2]
+            self._mpp = metres_per_pixel(pixel_to_table, (fw / 2, fh / 2))
+            # Pixels (at the working scale) of the smallest object, a third of it as slack.
+            self._min_blob_px = max(4, int(0.3 * (self.table.min_side_m / (ds * self._mpp)) ** 2))
+        # The opening also erases thin saturated lines (a zone's painted border).
+        coloured = cv2.morphologyEx(
+            cv2.inRange(hsv, self._obj_lo, (179, 255, 255)), cv2.MORPH_OPEN, self._kernel
+        )
+        # CCOMP: every component's outer boundary is top level, even inside another's hole.
+        blobs, hier = cv2.findContours(coloured, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
+        out: list[ObjectDetection] = []
+        names = list(self.table.colours)
+        hh, ww = hsv.shape[:2]
+        for bi, blob in enumerate(blobs):
+            if hier[0, bi, 3] != -1:
+                continue
+            x, y, w, h = cv2.boundingRect(blob)
+            if (
+                w * h < self._min_blob_px
+                or min(w, h) * ds * self._mpp * 1.3 < self.table.min_side_m
+            ):
+                continue
+            x0, y0, x1, y1 = max(x - 1, 0), max(y - 1, 0), min(x + w + 1, ww), min(y + h + 1, hh)
+            sub = hsv[y0:y1, x0:x1]
+            hist = np.bincount(sub[..., 0][coloured[y0:y1, x0:x1] > 0], minlength=180)[:180]
+            present = hist @ self._hue_member
+            for ci in np.flatnonzero(present >= self._min_blob_px):
+                colour = names[ci]
+                rng = self.table.colours[colour]
+                obj = cv2.morphologyEx(
+                    _mask(sub, rng.hue, rng.sat, rng.val), cv2.MORPH_OPEN, self._kernel
+                )
+                out.extend(self._from_mask(obj, colour, "object", pixel_to_table, (x0, y0)))
+        if with_zones:
+            zr = self.table.zones
+            for colour, rng in self.table.colours.items():
+                zone = _mask(hsv, rng.hue, zr.sat, zr.val)
+                out.extend(self._from_mask(zone, colour, "zone", pixel_to_table, (0, 0)))
+        return _dedupe(out)
+
+    def _from_mask(
+        self, mask: np.ndarray, colour: str, kind: Kind, h: np.ndarray, offset: tuple[int, int]
+    ) -> list[ObjectDetection]:
+        ds = self.downscale
+        mode = cv2.RETR_EXTERNAL if kind == "zone" else cv2.RETR_CCOMP
+        contours, hier = cv2.findContours(mask, mode, cv2.CHAIN_APPROX_SIMPLE, offset=offset)
+        min_side = self.table.zones.min_side_m if kind == "zone" else self.table.min_side_m
+        # Contour points lie on boundary pixel centres: half a (small) pixel inside the edge.
+        found: list[ObjectDetection] = []
+        for ci, c in enumerate(contours):
+            if len(c) < 3 or (kind != "zone" and hier[0, ci, 3] != -1):
+                continue
+            x, y, w, hh = cv2.boundingRect(c)
+            # A rotated rectangle's short side is no longer than its bounding box's.
+            if max(w, hh) * ds < 6 or (min(w, hh) + 1) * ds * self._mpp * 1.3 < min_side:
+                continue
+            if kind == "zone":
+                ox, oy = offset
+                filled = cv2.countNonZero(mask[y - oy : y - oy + hh, x - ox : x - ox + w])
+                if filled / max(cv2.contourArea(c), 1.0) < self.table.zones.min_fill:
+                    continue
+            px = (c.reshape(-1, 2).astype(np.float64) + 0.5) * ds - 0.5
+            tab = apply_homography(h, px).astype(np.float32)
+            m = cv2.moments(tab)
+            if m["m00"] <= 0:
+                continue
+            (rcx, rcy), (rw, rh), rang = cv2.minAreaRect(tab)
+            # One small pixel of outline lost on each side (boundary pixel centres).
+            pad = ds * self._mpp
+            side_long, side_short = max(rw, rh) + pad, min(rw, rh) + pad
+            if side_short < min_side or side_long > self.table.max_side_m * (
+                2.0 if kind == "zone" else 1.0
+            ):
+                continue
+            area = float(m["m00"])
+            cx, cy = m["m10"] / m["m00"], m["m01"] / m["m00"]
+            if kind == "zone":
+                # Objects sitting on a zone's edge notch its outline; the bounding
+                # rectangle keeps the zone's true extent where moments would shift.
+                cx, cy = float(rcx), float(rcy)
+            shape, fill, theta, sym = self._classify(tab, area, (rw, rh), rang, (cx, cy))
+            heading = math.nan
+            if kind == "object" and hier[0, ci, 2] != -1:
+                heading = self._mark_heading(contours, hier, ci, h, (cx, cy), side_long)
+            cpx = apply_homography(self._inv, np.array([cx, cy]))
+            found.append(
+                ObjectDetection(
+                    colour=colour,
+                    shape=shape,
+                    kind=kind,
+                    x=float(cx),
+                    y=float(cy),
+                    theta=theta,
+                    symmetry_rad=sym,
+                    size_m=(float(side_long), float(side_short)),
+                    area_m2=area,
+                    fill=fill,
+                    centre_px=(float(cpx[0]), float(cpx[1])),
+                    heading=heading,
+                )
+            )
+        return found
+
+    def _mark_heading(
+        self,
+        contours: tuple[np.ndarray, ...],
+        hier: np.ndarray,
+        ci: int,
+        h: np.ndarray,
+        centre: tuple[float, float],
+        side_m: float,
+    ) -> float:
+        """Heading from the centre to a small off-centre hole (a painted mark), or NaN."""
+        outer = max(cv2.contourArea(contours[ci]), 1.0)
+        best, best_area = None, 0.0
+        k = hier[0, ci, 2]
+        while k != -1:
+            a = cv2.contourArea(contours[k])
+            if 0.005 * outer <= a <= 0.15 * outer and a > best_area:
+                best, best_area = contours[k], a
+            k = hier[0, k, 0]
+        if best is None:
+            return math.nan
+        ds = self.downscale
+        px = (best.reshape(-1, 2).astype(np.float64) + 0.5) * ds - 0.5
+        hole = apply_homography(h, px).mean(axis=0)
+        dx, dy = hole[0] - centre[0], hole[1] - centre[1]
+        if math.hypot(dx, dy) < 0.1 * side_m:
+            return math.nan
+        return math.atan2(dy, dx)
+
+    def _classify(
+        self,
+        tab: np.ndarray,
+        area: float,
+        rect_wh: tuple[float, float],
+        rect_angle_deg: float,
+        centre: tuple[float, float],
+    ) -> tuple[str, float, float, float]:
+        """Best template by fill ratio -> (shape name, fill, theta, symmetry)."""
+        rw, rh = rect_wh
+        fills: dict[str, float] = {}
+        if "rectangle" in self._template_shape:
+            fills["rectangle"] = area / max(rw * rh, 1e-12)
+        if "circle" in self._template_shape:
+            _, r = cv2.minEnclosingCircle(tab)
+            fills["circle"] = area / max(math.pi * r * r, 1e-12)
+        tri = None
+        if "triangle" in self._template_shape:
+            try:
+                tri_area, tri = cv2.minEnclosingTriangle(cv2.convexHull(tab.reshape(-1, 1, 2)))
+                fills["triangle"] = area / max(float(tri_area), 1e-12)
+            except cv2.error:  # degenerate hulls (collinear points) have no triangle
+                fills["triangle"] = 0.0
+        best = max(fills, key=lambda k: fills[k])
+        fill = fills[best]
+        if fill < self._min_fill[best]:
+            return "unknown", fill, math.nan, 0.0
+        shape = self._template_shape[best]
+        if best == "circle":
+            return shape, fill, math.nan, 0.0
+        if best == "triangle" and tri is not None:
+            v = tri.reshape(-1, 2)
+            # Direction from the centre to the vertex farthest from it (a corner of the triangle).
+            d = v - np.asarray(centre)
+            k = int(np.argmax(np.hypot(d[:, 0], d[:, 1])))
+            sym = SYMMETRY_RAD["triangle"]
+            return shape, fill, _fold(math.atan2(d[k, 1], d[k, 0]), sym), sym
+        long_is_w = rw >= rh
+        ang = math.radians(rect_angle_deg) + (0.0 if long_is_w else math.pi / 2)
+        square = abs(rw - rh) < 0.12 * max(rw, rh)
+        sym = SYMMETRY_RAD["square" if square else "rectangle"]
+        return shape, fill, _fold(ang, sym), sym
+
+
+def _dedupe(dets: list[ObjectDetection]) -> list[ObjectDetection]:
+    """Blobs with overlapping boxes see each other's pixels: keep one of each repeat."""
+    out: list[ObjectDetection] = []
+    for d in sorted(dets, key=lambda d: -d.area_m2):
+        if not any(
+            o.colour == d.colour
+            and o.kind == d.kind
+            and abs(o.centre_px[0] - d.centre_px[0]) < 2
+            and abs(o.centre_px[1] - d.centre_px[1]) < 2
+            for o in out
+        ):
+            out.append(d)
+    return out
+
+
+def colour_of_bgr(bgr: tuple[int, int, int], table: ObjectProfile) -> str | None:
+    """The table colour an unlit BGR paint falls into (used to check the profile table)."""
+    hsv = cv2.cvtColor(np.uint8([[bgr]]), cv2.COLOR_BGR2HSV)[0, 0]
+    for name, rng in table.colours.items():
+        if _in_range(hsv, rng):
+            return name
+    return None
+
+
+def _in_range(hsv: np.ndarray, rng: HsvRange) -> bool:
+    h, s, v = (int(t) for t in hsv)
+    return (
+        any(lo <= h <= hi for lo, hi in rng.hue)
+        and rng.sat[0] <= s <= rng.sat[1]
+        and rng.val[0] <= v <= rng.val[1]
+    )

@@ -1,0 +1,207 @@
+"""``track_video``: one video in, typed :class:`~lfdc.compiler.tracks.Tracks` out.
+
+Two passes over the file. The first reads only until the table's corner markers have been
+seen in ``warmup_frames`` frames (usually the first half second) and fixes the pixel ->
+table map; the second tracks every frame. Markers are searched in the whole frame every
+``full_search_every`` frames and whenever a robot goes missing, and otherwise only in small
+windows around each robot's predicted position (the cost of ArUco detection grows with the
+area searched). Objects are found on a half-resolution HSV image.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+import lfdc
+from lfdc.compiler.tracks import FrameQuality, Tracks
+from lfdc.compiler.vision.aruco import MarkerDetections, MarkerDetector
+from lfdc.compiler.vision.homography import (
+    CornerFitter,
+    apply_homography,
+    load_calibration,
+    median_homography,
+    normalise,
+)
+from lfdc.compiler.vision.objects import ColourShapeDetector, Detector
+from lfdc.compiler.vision.profile import CameraProfile, default_profile
+from lfdc.compiler.vision.tracker import ObjectTracker, RobotTracker
+from lfdc.compiler.vision.video import VideoReader
+from lfdc.compiler.vision.zones import ZoneAccumulator
+from lfdc.errors import VisionError
+
+Progress = Callable[[int, int], None]
+
+
+def fit_table_homography(video_path: str | Path, profile: CameraProfile) -> tuple[np.ndarray, dict]:
+    """The pixel -> table map of a video (first pass); raises VisionError if corners never show."""
+    if profile.homography.calibration_file:
+        return load_calibration(profile.resolve(profile.homography.calibration_file)), {
+            "source": "calibration_file"
+        }
+    markers = MarkerDetector(profile)
+    fitter = CornerFitter(profile)
+    fits: list[np.ndarray] = []
+    errors: list[float] = []
+    frames = any_marker = best_corners = 0
+    with VideoReader(video_path) as reader:
+        for frame in reader.frames():
+            frames += 1
+            found = markers.detect(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+            any_marker += len(found) > 0
+            best_corners = max(best_corners, fitter.corners_seen(found))
+            fit = fitter.fit(found)
+            if fit is not None:
+                fits.append(fit[0])
+                errors.append(fit[1])
+                if len(fits) >= profile.homography.warmup_frames:
+                    break
+    if not fits:
+        ids = ", ".join(str(i) for i in fitter.corner_ids)
+        if not any_marker:
+            raise VisionError(
+                f"{video_path}: no ArUco markers ({profile.aruco.dictionary}) in any of {frames} frames; "
+                "check the camera profile's dictionary"
+            )
+        raise VisionError(
+            f"{video_path}: table corner markers {ids} never all seen (at most {best_corners} of 4 "
+            f"in {frames} frames); give a calibration_file in the camera profile"
+        )
+    h = median_homography(fits)
+    return h, {
+        "source": "corner_markers",
+        "fits": len(fits),
+        "reprojection_px": float(np.median(errors)),
+    }
+
+
+def track_video(
+    video_path: str | Path,
+    profile: CameraProfile | None = None,
+    *,
+    progress: Progress | None = None,
+    detector: Detector | None = None,
+) -> Tracks:
+    """Track every robot and object of a video; see the module docstring for the strategy.
+
+    Raises :class:`~lfdc.errors.VideoError` for a file that cannot be decoded and
+    :class:`~lfdc.errors.VisionError` when the pixels lack what tracking needs.
+    """
+    profile = profile or default_profile()
+    spec = profile.tracking
+    h, h_info = fit_table_homography(video_path, profile)
+    table = profile.object_profile()
+    detector = detector or ColourShapeDetector(table, spec.object_downscale)
+    markers = MarkerDetector(profile)
+    fitter = CornerFitter(profile)
+    per_frame = profile.homography.mode == "per_frame" and h_info["source"] == "corner_markers"
+    alpha = profile.homography.smoothing
+
+    with VideoReader(video_path) as reader:
+        fps = reader.fps
+        total = reader.announced_frames
+        robots = RobotTracker(profile.robots.id_min, profile.robots.id_max, fps)
+        objects = ObjectTracker(spec, fps)
+        zones = ZoneAccumulator()
+        q: dict[str, list] = {
+            k: []
+            for k in (
+                "full_search",
+                "corners_seen",
+                "robots_observed",
+                "objects_observed",
+                "objects_partial",
+                "tracks_missing",
+            )
+        }
+        half_px = _robot_window_half_px(h, profile, spec.roi_margin_px)
+        corner_rois: list[tuple[int, int, int, int]] = []
+        need_full = True
+        size = (reader.width, reader.height)
+        n = zone_frames = 0
+        for frame in reader.frames():
+            full = need_full or n % spec.full_search_every == 0
+            shape = frame.shape[:2]
+            if full:
+                found = markers.detect(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+            else:
+                # Only the search windows are converted to grey: most of a frame is never read.
+                found = markers.detect_in(
+                    frame, robots.search_regions(n, half_px, shape) + corner_rois
+                )
+            if per_frame:
+                fit = fitter.fit(found)
+                if fit is not None:
+                    h = normalise((1 - alpha) * h + alpha * fit[0])
+                corner_rois = _corner_regions(found, fitter.corner_ids, spec.roi_margin_px, shape)
+            seen, robots_missing, lost = robots.update(n, found.ids, found.corners_px, h)
+            need_full = lost
+            with_zones = n % spec.zone_every == 0
+            zone_frames += with_zones
+            dets = detector.detect(frame, h, with_zones=with_zones)
+            obj_dets = [d for d in dets if d.kind == "object"]
+            for d in dets:
+                if d.kind == "zone":
+                    zones.add(d)
+            n_full, n_part, n_missed = objects.update(n, obj_dets)
+            q["full_search"].append(full)
+            q["corners_seen"].append(fitter.corners_seen(found) if full or per_frame else -1)
+            q["robots_observed"].append(seen)
+            q["objects_observed"].append(n_full)
+            q["objects_partial"].append(n_part)
+            q["tracks_missing"].append(n_missed + robots_missing)
+            n += 1
+            if progress is not None:
+                progress(n, max(total, n))
+    robot_tracks = robots.finish(n, spec)
+    if not robot_tracks:
+        ids = f"{profile.robots.id_min}..{profile.robots.id_max}"
+        raise VisionError(
+            f"{video_path}: no robot markers (ids {ids}, {profile.aruco.dictionary}) tracked in {n} frames"
+        )
+    object_tracks = objects.finish(n, table)
+    zone_tracks = zones.finish(n, len(object_tracks), zone_frames, border_m=table.zones.border_m)
+    return Tracks(
+        source=str(video_path),
+        fps=fps,
+        frame_count=n,
+        image_size=size,
+        table_size_m=(profile.table.width_m, profile.table.height_m),
+        homography=h,
+        robots=tuple(robot_tracks),
+        objects=tuple(object_tracks) + tuple(zone_tracks),
+        quality=FrameQuality(**{k: np.asarray(v) for k, v in q.items()}),
+        profile_name=profile.name,
+        meta={
+            "lfdc_version": lfdc.__version__,
+            "homography": h_info,
+            "homography_mode": profile.homography.mode,
+        },
+    )
+
+
+def _robot_window_half_px(h: np.ndarray, profile: CameraProfile, margin_px: int) -> float:
+    """Half the side of a robot search window: the marker's diagonal in pixels, plus margin."""
+    inv = np.linalg.inv(h)
+    cx, cy = profile.table.width_m / 2, profile.table.height_m / 2
+    s = profile.robots.size_m
+    pts = apply_homography(inv, np.array([[cx - s / 2, cy - s / 2], [cx + s / 2, cy + s / 2]]))
+    diag_px = float(np.linalg.norm(pts[1] - pts[0]))
+    return diag_px / 2 + margin_px
+
+
+def _corner_regions(
+    found: MarkerDetections, corner_ids: tuple[int, ...], margin: int, shape: tuple[int, int]
+) -> list[tuple[int, int, int, int]]:
+    """Windows around the corner markers just seen, for per-frame homography updates."""
+    hh, ww = shape
+    out = []
+    for i, c in found.as_dict().items():
+        if i in corner_ids:
+            x0, y0 = c.min(axis=0) - margin
+            x1, y1 = c.max(axis=0) + margin
+            out.append((int(max(x0, 0)), int(max(y0, 0)), int(min(x1, ww)), int(min(y1, hh))))
+    return out

@@ -1,0 +1,372 @@
+"""Identities across frames: robots by marker id, objects by assignment plus a Kalman filter.
+
+Robots carry their identity (the marker id), so their tracker only gates out impossible
+jumps (a misread id) and predicts where to look next. Objects of one colour look alike, so
+each frame's detections are assigned to the predicted tracks with the Hungarian method
+(``scipy.optimize.linear_sum_assignment``) on table distance, gated; a track survives
+missed frames on its prediction, and tracks that end and restart at the same place are
+joined afterwards. Short dropouts are bridged by interpolation (the video is offline).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from lfdc.compiler.tracks import ObjectTrack, RobotTrack, wrap_angle
+from lfdc.compiler.vision.filters import (
+    ConstantVelocityKalman,
+    bridge_gaps,
+    smooth_runs,
+    unwrap_to,
+)
+from lfdc.compiler.vision.homography import apply_homography
+from lfdc.compiler.vision.objects import ObjectDetection
+from lfdc.compiler.vision.profile import ObjectProfile, TrackingSpec
+
+# Measurement noise of a fully visible object centre, and of a partly hidden one.
+_SIGMA_FULL_M = 0.001
+_SIGMA_PARTIAL_M = 0.01
+_BIG = 1e6
+
+
+def robot_poses(h: np.ndarray, corners_px: np.ndarray) -> np.ndarray:
+    """(n, 4, 2) marker corners in pixels -> (n, 3) ``x, y, theta`` in the table frame.
+
+    Corners are mapped through the homography first, so perspective does not bend the
+    heading; heading points from the centre to the midpoint of corners 0 and 1.
+    """
+    tab = apply_homography(h, corners_px)
+    centre = tab.mean(axis=1)
+    # Centre -> midpoint of corners 0 and 1 is half of (0-3) + (1-2); adding the top and
+    # bottom edges turned by +90 deg uses all four edges and halves the corner noise.
+    side = (tab[:, 0] - tab[:, 3]) + (tab[:, 1] - tab[:, 2])
+    across = (tab[:, 1] - tab[:, 0]) + (tab[:, 2] - tab[:, 3])
+    front = side + np.column_stack([-across[:, 1], across[:, 0]])
+    theta = np.arctan2(front[:, 1], front[:, 0])
+    return np.column_stack([centre, theta])
+
+
+class RobotTracker:
+    """Per-robot measurements, dropout bookkeeping and where to search next."""
+
+    def __init__(self, id_min: int, id_max: int, fps: float, max_speed_mps: float = 1.0) -> None:
+        self.id_min, self.id_max = id_min, id_max
+        self.dt = 1.0 / fps
+        self.max_speed = max_speed_mps
+        self.rows: dict[int, dict[int, tuple[float, float, float]]] = {}
+        self._last_px: dict[int, list[tuple[int, np.ndarray]]] = {}
+        self._last_tab: dict[int, tuple[int, float, float]] = {}
+        self.full_search_after = 4
+        self.window_frames = 8
+        self.window_growth_px = 2.0
+        self.max_window_half_px = 120.0
+
+    def update(
+        self, frame: int, ids: np.ndarray, corners_px: np.ndarray, h: np.ndarray
+    ) -> tuple[int, int, bool]:
+        """Record one frame's markers; returns (robots seen, recent robots missing, search all)."""
+        keep = (ids >= self.id_min) & (ids <= self.id_max)
+        ids, corners_px = ids[keep], corners_px[keep]
+        seen = 0
+        if ids.size:
+            poses = robot_poses(h, corners_px)
+            for rid, pose, c in zip(ids.tolist(), poses, corners_px, strict=True):
+                last = self._last_tab.get(rid)
+                if last is not None:
+                    gap = frame - last[0]
+                    if (
+                        gap <= 10
+                        and math.hypot(pose[0] - last[1], pose[1] - last[2])
+                        > 0.05 + self.max_speed * gap * self.dt
+                    ):
+                        continue  # a misread id far from where that robot just was
+                self.rows.setdefault(rid, {})[frame] = (
+                    float(pose[0]),
+                    float(pose[1]),
+                    float(pose[2]),
+                )
+                self._last_tab[rid] = (frame, float(pose[0]), float(pose[1]))
+                hist = self._last_px.setdefault(rid, [])
+                hist.append((frame, c.mean(axis=0)))
+                del hist[:-2]
+                seen += 1
+        # Lost for a few frames despite the widening windows: one whole-frame look (it may
+        # have been carried off); after that, a wide window every few frames (below).
+        gaps = [frame - f for f, _, _ in self._last_tab.values()]
+        lost = any(g == self.full_search_after for g in gaps)
+        missing = sum(0 < g <= self.window_frames for g in gaps)
+        return seen, missing, lost
+
+    def search_regions(
+        self, frame: int, half_px: float, shape: tuple[int, int]
+    ) -> list[tuple[int, int, int, int]]:
+        """Square regions around each recently seen robot's predicted pixel position.
+
+        A robot missed for a few frames gets a window that widens with the frames missed
+        (its largest plausible travel), so one bad frame never costs a whole-frame search.
+        """
+        h, w = shape
+        out = []
+        for hist in self._last_px.values():
+            f1, p1 = hist[-1]
+            gap = frame - f1
+            if gap > self.window_frames:
+                # Hidden for longer (a hand over it): a wide window around where it was,
+                # every fourth frame, until the periodic whole-frame search.
+                if gap % 4:
+                    continue
+                half = min(half_px + self.window_growth_px * gap, self.max_window_half_px)
+                x0, y0 = int(max(p1[0] - half, 0)), int(max(p1[1] - half, 0))
+                x1, y1 = int(min(p1[0] + half, w)), int(min(p1[1] + half, h))
+                if x1 > x0 and y1 > y0:
+                    out.append((x0, y0, x1, y1))
+                continue
+            half = half_px + self.window_growth_px * (gap - 1)
+            pred = p1
+            if len(hist) == 2:
+                f0, p0 = hist[0]
+                pred = p1 + (p1 - p0) / max(f1 - f0, 1) * (frame - f1)
+            x0, y0 = int(max(pred[0] - half, 0)), int(max(pred[1] - half, 0))
+            x1, y1 = int(min(pred[0] + half, w)), int(min(pred[1] + half, h))
+            if x1 > x0 and y1 > y0:
+                out.append((x0, y0, x1, y1))
+        return out
+
+    def finish(self, n: int, spec: TrackingSpec) -> list[RobotTrack]:
+        """Per-robot tracks over ``n`` frames, short dropouts bridged."""
+        out = []
+        for rid in sorted(self.rows):
+            rows = self.rows[rid]
+            if len(rows) < spec.min_track_frames:
+                continue
+            x, y, th = (np.full(n, np.nan) for _ in range(3))
+            obs = np.zeros(n, dtype=bool)
+            for f, (a, b, c) in rows.items():
+                x[f], y[f], th[f], obs[f] = a, b, c, True
+            smooth_runs(th, obs, spec.heading_smoothing_frames)
+            valid = bridge_gaps(x, y, th, obs, spec.max_gap_frames, 0.0)
+            out.append(RobotTrack(rid, x, y, wrap_angle(th), obs, valid))
+        return out
+
+
+@dataclass
+class _Track:
+    track_id: int
+    colour: str
+    kf: ConstantVelocityKalman
+    first: int
+    hits: int = 1
+    missed: int = 0
+    areas: list[float] = field(default_factory=list)
+    shapes: Counter[str] = field(default_factory=Counter)
+    sizes: list[tuple[float, float]] = field(default_factory=list)
+    symmetry: float = 0.0
+    theta: float = math.nan
+    rows: dict[int, tuple[float, float, float, bool]] = field(default_factory=dict)
+    # Mark heading minus footprint theta, per frame with a mark seen: resolves the symmetry.
+    mark_offsets: list[float] = field(default_factory=list)
+
+    def typical_area(self) -> float:
+        return float(np.median(self.areas[-30:])) if self.areas else 0.0
+
+
+class ObjectTracker:
+    """Hungarian assignment of object detections to Kalman-predicted tracks, per colour."""
+
+    def __init__(self, spec: TrackingSpec, fps: float) -> None:
+        self.spec = spec
+        self.dt = 1.0 / fps
+        self.live: list[_Track] = []
+        self.done: list[_Track] = []
+        self._next_id = 0
+
+    def update(self, frame: int, dets: list[ObjectDetection]) -> tuple[int, int, int]:
+        """Assign one frame's object detections; returns (full, partial, live tracks missed)."""
+        for t in self.live:
+            t.kf.predict()
+        pairs: list[tuple[int, int]] = []
+        if self.live and dets:
+            cost = np.full((len(self.live), len(dets)), _BIG)
+            for i, t in enumerate(self.live):
+                px, py = t.kf.position
+                for j, d in enumerate(dets):
+                    if d.colour == t.colour:
+                        cost[i, j] = math.hypot(d.x - px, d.y - py)
+            rows, cols = linear_sum_assignment(cost)
+            pairs = [
+                (i, j) for i, j in zip(rows, cols, strict=True) if cost[i, j] <= self.spec.gate_m
+            ]
+        used_t, used_d = {i for i, _ in pairs}, {j for _, j in pairs}
+        full = partial = 0
+        for i, j in pairs:
+            is_partial = self._apply(self.live[i], frame, dets[j])
+            partial += is_partial
+            full += not is_partial
+        missed = 0
+        keep: list[_Track] = []
+        for i, t in enumerate(self.live):
+            if i not in used_t:
+                t.missed += 1
+                confirmed = t.hits >= 3
+                missed += confirmed
+                if (confirmed and t.missed > self.spec.max_missed_frames) or (
+                    not confirmed and t.missed > 2
+                ):
+                    self.done.append(t)
+                    continue
+            keep.append(t)
+        self.live = keep
+        for j, d in enumerate(dets):
+            if j not in used_d:
+                t = _Track(
+                    self._next_id, d.colour, ConstantVelocityKalman(d.x, d.y, self.dt), frame
+                )
+                self._next_id += 1
+                self._apply(t, frame, d, new=True)
+                self.live.append(t)
+        return full, partial, missed
+
+    def _apply(self, t: _Track, frame: int, d: ObjectDetection, new: bool = False) -> bool:
+        typical = t.typical_area()
+        is_partial = d.shape == "unknown" or (
+            typical > 0 and d.area_m2 < self.spec.partial_area_ratio * typical
+        )
+        if not new:
+            t.kf.update(d.x, d.y, _SIGMA_PARTIAL_M if is_partial else _SIGMA_FULL_M)
+            t.hits += 1
+            t.missed = 0
+        theta = d.theta
+        if d.symmetry_rad == 0 and math.isfinite(d.heading):
+            theta = d.heading  # a marked cylinder: the mark is its only orientation
+        if d.symmetry_rad > 0 and math.isfinite(t.theta):
+            theta = unwrap_to(theta, t.theta, d.symmetry_rad)
+        elif d.symmetry_rad == 0 and math.isfinite(theta) and math.isfinite(t.theta):
+            theta = unwrap_to(theta, t.theta, 2 * math.pi)
+        if not is_partial:
+            t.areas.append(d.area_m2)
+            t.shapes[d.shape] += 1
+            t.sizes.append(d.size_m)
+            t.symmetry = d.symmetry_rad
+            if math.isfinite(theta):
+                t.theta = theta
+                if math.isfinite(d.heading):
+                    t.mark_offsets.append(d.heading - theta)
+            t.rows[frame] = (d.x, d.y, theta, False)
+        else:
+            px, py = t.kf.position
+            t.rows[frame] = (float(px), float(py), t.theta, True)
+        return is_partial
+
+    def finish(self, n: int, table: ObjectProfile) -> list[ObjectTrack]:
+        """Per-object tracks: rejoined across long hides, short dropouts bridged."""
+        tracks = sorted(
+            (
+                t
+                for t in self.done + self.live
+                if sum(not p for *_, p in t.rows.values()) >= self.spec.min_track_frames
+            ),
+            key=lambda t: t.first,
+        )
+        tracks = _rejoin(tracks, self.spec.gate_m)
+        out = []
+        for t in tracks:
+            x, y, th = (np.full(n, np.nan) for _ in range(3))
+            obs, part = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+            for f, (a, b, c, p) in t.rows.items():
+                x[f], y[f], th[f] = a, b, c
+                part[f], obs[f] = p, not p
+            # Partly hidden frames are bridged from the clean frames around them when the
+            # gap allows; only where it does not do they keep the filter's estimate.
+            kx, ky, kth = x.copy(), y.copy(), th.copy()
+            redo = part.copy()
+            for k in range(1, self.spec.partial_margin_frames + 1):
+                redo[:-k] |= part[k:]
+                redo[k:] |= part[:-k]
+            redo &= obs | part
+            x[redo], y[redo], th[redo] = np.nan, np.nan, np.nan
+            shape = t.shapes.most_common(1)[0][0] if t.shapes else "unknown"
+            symmetry = _resolve_mark(th, t)
+            period = symmetry if symmetry > 0 else 2 * math.pi
+            valid = bridge_gaps(
+                x,
+                y,
+                th,
+                obs & ~redo,
+                self.spec.max_gap_frames,
+                self.spec.static_gap_tolerance_m,
+                period,
+            )
+            keep = redo & ~valid
+            x[keep], y[keep], th[keep] = kx[keep], ky[keep], kth[keep]
+            valid |= redo
+            size = (
+                tuple(np.median(np.asarray(t.sizes), axis=0)) if t.sizes else (math.nan, math.nan)
+            )
+            kind = _special_kind(table, t.colour, shape)
+            out.append(
+                ObjectTrack(
+                    len(out),
+                    kind,
+                    t.colour,
+                    shape,
+                    size,
+                    symmetry,
+                    x,
+                    y,
+                    wrap_angle(th),
+                    obs,
+                    part,
+                    valid,
+                )
+            )
+        return out
+
+
+def _resolve_mark(theta: np.ndarray, t: _Track) -> float:
+    """Shift a track's footprint angles onto its mark's heading; returns the symmetry left.
+
+    The footprint angle is continuous but only known up to the shape's symmetry; a mark
+    seen in enough frames fixes the multiple (circular mean of heading - theta, rounded).
+    """
+    if len(t.mark_offsets) < 3:
+        return t.symmetry
+    off = np.asarray(t.mark_offsets)
+    mean = float(np.angle(np.mean(np.exp(1j * off))))
+    if t.symmetry > 0:
+        mean = t.symmetry * round(mean / t.symmetry)
+    theta += mean
+    return 2 * math.pi
+
+
+def _special_kind(table: ObjectProfile, colour: str, shape: str) -> str:
+    for sp in table.special:
+        if sp.colour == colour and (sp.shape is None or sp.shape == shape):
+            return sp.kind
+    return "object"
+
+
+def _rejoin(tracks: list[_Track], gate_m: float) -> list[_Track]:
+    """Join a track that starts where an earlier one of its colour ended (hidden, then back)."""
+    out: list[_Track] = []
+    for t in tracks:
+        start = t.rows[min(t.rows)]
+        best = None
+        for prev in out:
+            end_f = max(prev.rows)
+            if prev.colour != t.colour or end_f >= min(t.rows):
+                continue
+            end = prev.rows[end_f]
+            if math.hypot(start[0] - end[0], start[1] - end[1]) <= gate_m:
+                best = prev
+        if best is None:
+            out.append(t)
+            continue
+        best.rows.update(t.rows)
+        best.shapes.update(t.shapes)
+        best.sizes.extend(t.sizes)
+    return out

@@ -1,0 +1,105 @@
+"""Tracking demos recorded by the simulator (lfdc.runtime), against their truth files."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lfdc.compiler.tracks import Tracks
+from lfdc.compiler.vision import default_profile, track_video
+
+demonstrators = pytest.importorskip("lfdc.runtime.demonstrators")
+groundtruth = pytest.importorskip("lfdc.runtime.groundtruth")
+scene_mod = pytest.importorskip("lfdc.runtime.scene")
+
+HEAVY = {
+    "seed": 3,
+    "noise_sigma": 8.0,
+    "blur_sigma_px": 1.0,
+    "lighting_gradient": 0.4,
+    "tilt_px": 8.0,
+}
+
+
+def _record(tmp: Path, task: str, effects: dict | None) -> tuple[Path, object]:
+    fx = scene_mod.EffectsSpec(**effects) if effects else None
+    video = demonstrators.record_demo(task, 1, None, tmp / f"{task}.mp4", effects=fx)
+    return video, groundtruth.DemoGroundTruth.load(groundtruth.truth_path_for(video))
+
+
+def _check(tracks: Tracks, truth, min_tracked: float) -> None:
+    assert tracks.frame_count == truth.frame_count
+    for r in truth.robots:
+        t = tracks.robot(r.id)
+        v = t.valid
+        assert v.mean() >= min_tracked, f"robot {r.id} tracked in {v.mean():.1%} of frames"
+        x, y, th = (np.asarray(a) for a in (r.x, r.y, r.theta))
+        pos = np.sqrt(np.mean((t.x[v] - x[v]) ** 2 + (t.y[v] - y[v]) ** 2))
+        ang = np.sqrt(np.mean(np.angle(np.exp(1j * (t.theta[v] - th[v]))) ** 2))
+        assert pos <= 0.005, f"robot {r.id}: {1000 * pos:.2f} mm"
+        assert math.degrees(ang) <= 2.0, f"robot {r.id}: {math.degrees(ang):.2f} deg"
+    for o in truth.objects:
+        vis = np.asarray(o.visible)
+        cands = [t for t in tracks.objects if t.colour == o.colour and t.kind != "zone"]
+        assert cands, f"{o.id} ({o.colour} {o.shape}) not tracked"
+        t = max(cands, key=lambda c: (c.valid & vis).sum())
+        v = t.valid & vis
+        assert v.sum() >= min_tracked * vis.sum()
+        assert t.shape == o.shape
+        err = np.sqrt(
+            np.mean((t.x[v] - np.asarray(o.x)[v]) ** 2 + (t.y[v] - np.asarray(o.y)[v]) ** 2)
+        )
+        assert err <= 0.005, f"{o.id}: {1000 * err:.2f} mm"
+    for z in truth.zones:
+        (found,) = [t for t in tracks.zones if t.colour == z.colour]
+        assert math.hypot(found.x[0] - z.x, found.y[0] - z.y) <= 0.005
+
+
+@pytest.mark.parametrize(
+    ("task", "effects", "min_tracked"),
+    [
+        ("intruder_attack", None, 0.99),
+        ("intruder_attack", HEAVY, 0.95),
+        ("object_transport", HEAVY, 0.95),
+    ],
+    ids=["intruder-clean", "intruder-heavy", "transport-heavy"],
+)
+def test_recorded_demo_meets_targets(
+    tmp_path: Path, task: str, effects: dict | None, min_tracked: float
+) -> None:
+    video, truth = _record(tmp_path, task, effects)
+    tracks = track_video(video)
+    _check(tracks, truth, min_tracked)
+    back = Tracks.load(tracks.save(tmp_path / "t.npz"))
+    assert back.frame_count == tracks.frame_count and len(back.objects) == len(tracks.objects)
+
+
+def test_calibration_file_and_per_frame_homography(tmp_path: Path) -> None:
+    video, truth = _record(tmp_path, "intruder_attack", None)
+    h_true = np.linalg.inv(np.asarray(truth.homography_table_to_pixel))
+    cal = tmp_path / "cal.json"
+    cal.write_text(json.dumps({"homography": (h_true / h_true[2, 2]).tolist()}))
+    fixed = default_profile()
+    fixed.homography.calibration_file = str(cal)
+    _check(track_video(video, fixed), truth, 0.99)
+    moving = default_profile()
+    moving.homography.mode = "per_frame"
+    tracks = track_video(video, moving)
+    _check(tracks, truth, 0.99)
+    assert tracks.meta["homography_mode"] == "per_frame"
+
+
+def test_marked_box_heading_is_absolute(tmp_path: Path) -> None:
+    """object_rotate paints a white dot towards +theta: the box's heading loses its pi/2 ambiguity."""
+    video, truth = _record(tmp_path, "object_rotate", None)
+    tracks = track_video(video)
+    (o,) = truth.objects
+    (t,) = [c for c in tracks.objects if c.colour == o.colour and c.kind == "object"]
+    assert t.symmetry_rad == pytest.approx(2 * math.pi)
+    v = t.valid
+    err = np.angle(np.exp(1j * (t.theta[v] - np.asarray(o.theta)[v])))
+    assert math.degrees(float(np.sqrt(np.mean(err**2)))) <= 2.0
