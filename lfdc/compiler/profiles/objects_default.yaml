@@ -26,3 +26,6 @@ zones:
 special: []
 min_side_m: 0.012
 max_side_m: 0.25
+# Measured on the simulator's renders (dark table, anti-aliased edges): masks reach this far
+# past the true edge, so sizes are corrected by it. Re-measure for other footage.
+edge_dilation_px: 0.6

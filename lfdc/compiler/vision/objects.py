@@ -204,6 +204,11 @@ class ColourShapeDetector:
                 # rectangle keeps the zone's true extent where moments would shift.
                 cx, cy = float(rcx), float(rcy)
             shape, fill, theta, sym = self._classify(tab, area, (rw, rh), rang, (cx, cy))
+            if kind == "object":
+                inset = pad / 2 - self.table.edge_dilation_px * self._mpp
+                side_long, side_short = _sides_from_area(
+                    shape, area, float(cv2.arcLength(tab, True)), inset, side_long / side_short
+                )
             heading = math.nan
             if kind == "object" and hier[0, ci, 2] != -1:
                 heading = self._mark_heading(contours, hier, ci, h, (cx, cy), side_long)
@@ -296,6 +301,25 @@ class ColourShapeDetector:
         square = abs(rw - rh) < 0.12 * max(rw, rh)
         sym = SYMMETRY_RAD["square" if square else "rectangle"]
         return shape, fill, _fold(ang, sym), sym
+
+
+def _sides_from_area(
+    shape: str, area_m2: float, perimeter_m: float, inset_m: float, aspect: float
+) -> tuple[float, float]:
+    """Footprint sides from the blob's area, which anti-aliased edges leave unbiased.
+
+    The contour runs through boundary pixel centres, ``inset_m`` inside the true edge, so
+    the true area is the contour's plus a band of that width. The bounding rectangle would
+    enclose every stair-step of a rotated edge and overstate a box by up to a pixel a side.
+    """
+    true_area = area_m2 + perimeter_m * inset_m + math.pi * inset_m**2
+    if shape == "cylinder":
+        d = 2.0 * math.sqrt(true_area / math.pi)
+        return d, d
+    if shape == "triangle":
+        side = math.sqrt(4.0 * true_area / math.sqrt(3.0))
+        return side, side
+    return math.sqrt(true_area * aspect), math.sqrt(true_area / aspect)
 
 
 def _dedupe(dets: list[ObjectDetection]) -> list[ObjectDetection]:
