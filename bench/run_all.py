@@ -1,7 +1,7 @@
 """Run every benchmark (or those named) one after another; each writes bench/results/<name>.json.
 
-    python bench/run_all.py                 # all of them (tens of minutes on 2 cores)
-    python bench/run_all.py validate world  # only these
+python bench/run_all.py                 # all of them (tens of minutes on 2 cores)
+python bench/run_all.py validate world  # only these
 """
 
 from __future__ import annotations

@@ -141,7 +141,9 @@ def test_cli_compile_writes_task_timeline_and_debug_video(compiled: dict, tmp_pa
 
 
 @pytest.mark.parametrize(("task", "robots"), [("intruder_attack", 5), ("leader_follower", 4)])
-def test_compiled_behaviour_task_runs_on_a_new_scene(compiled: dict, task: str, robots: int) -> None:
+def test_compiled_behaviour_task_runs_on_a_new_scene(
+    compiled: dict, task: str, robots: int
+) -> None:
     from lfdc.runtime.scene import generate_scene
     from lfdc.runtime.trial import run_trial
 
