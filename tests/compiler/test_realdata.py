@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import cv2
@@ -14,9 +15,17 @@ from lfdc.compiler.vision.profile import ArucoSpec, CameraProfile, default_profi
 from lfdc.compiler.vision.video import VideoReader
 
 REAL = Path(__file__).resolve().parents[2].parent / "shared" / "realdata" / "aruco"
-pytestmark = pytest.mark.skipif(
-    not REAL.is_dir(), reason=f"shared real ArUco data not found at {REAL}"
+# CI always has shared/ beside the checkout: there a missing folder is a failure, not a skip.
+IN_CI = bool(os.environ.get("CI"))
+needs_real = pytest.mark.skipif(
+    not REAL.is_dir() and not IN_CI, reason=f"shared real ArUco data not found at {REAL}"
 )
+pytestmark = needs_real
+
+
+def test_real_footage_is_present() -> None:
+    assert REAL.is_dir(), f"real ArUco footage missing at {REAL}"
+    assert len(json.loads((REAL / "ground_truth_opencv.json").read_text())) > 0
 
 
 def _profile(dictionary: str, refinement: str) -> CameraProfile:
