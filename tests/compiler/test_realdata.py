@@ -17,10 +17,9 @@ from lfdc.compiler.vision.video import VideoReader
 REAL = Path(__file__).resolve().parents[2].parent / "shared" / "realdata" / "aruco"
 # CI always has shared/ beside the checkout: there a missing folder is a failure, not a skip.
 IN_CI = bool(os.environ.get("CI"))
-needs_real = pytest.mark.skipif(
+pytestmark = pytest.mark.skipif(
     not REAL.is_dir() and not IN_CI, reason=f"shared real ArUco data not found at {REAL}"
 )
-pytestmark = needs_real
 
 
 def test_real_footage_is_present() -> None:
