@@ -189,10 +189,11 @@ class _Builder:
             zones = [ent.ZoneEntity(id="goal", demo_track=zone_tracks[0].track_id)]
             zone_names = {0: "goal"}
         else:
-            zones = [
-                ent.ZoneEntity(id=f"zone_{o.colour}", colour=o.colour, demo_track=o.track_id)
-                for o in zone_tracks
-            ]
+            zones = []
+            for o in zone_tracks:
+                same = sum(z.colour == o.colour for z in zones)
+                name = f"zone_{o.colour}" + (f"_{same + 1}" if same else "")
+                zones.append(ent.ZoneEntity(id=name, colour=o.colour, demo_track=o.track_id))
             zone_names = {z: zones[z].id for z in range(len(zones))}
         self.names = _Names(names, zone_names)
         self.by_colour = by_colour
