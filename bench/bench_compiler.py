@@ -24,6 +24,7 @@ import numpy as np
 
 from lfdc.compiler.compile import CompileResult, compile_video
 from lfdc.compiler.labelled import frame_labels
+from lfdc.errors import LfdcError
 from lfdc.runtime.demonstrators import DEMONSTRATORS, record_demo
 from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
 from lfdc.runtime.scene import EffectsSpec
@@ -136,7 +137,15 @@ def run(per_task: int, effects: dict | None, tmp: Path) -> dict:
             record_demo(task, seed, None, video, effects=spec)
             truth = DemoGroundTruth.load(truth_path_for(video))
             start = time.perf_counter()
-            result = compile_video(video)
+            try:
+                result = compile_video(video)
+            except LfdcError as exc:  # counted, not hidden: every wanted keypoint is missed
+                print(f"  {task:17s} seed {seed}: compile failed: {exc}")
+                wanted = sum(1 for ev in truth.contacts if ev.kind == "object_robot")
+                frames = truth.frame_count * len(truth.robots)
+                totals += [0, 0, wanted, 0, 0, 0, frames]
+                per_demo.append({"task": task, "seed": seed, "compile_error": str(exc)})
+                continue
             seconds = time.perf_counter() - start
             tp, fp, fn = keypoint_scores(result, truth)
             so, sn, fo, fn_ = label_scores(result, truth)

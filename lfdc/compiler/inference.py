@@ -200,18 +200,23 @@ class _Builder:
         return ent.Entities(roles=[], objects=objects, zones=zones)
 
     def _sorted_by_colour(self, segments: dict[int, list[RobotSegment]], zone_tracks: list) -> bool:
-        """Every pushed object ends in the zone of its own colour, and zones differ in colour."""
+        """Pushed objects end in the zone of their own colour (two at least, none elsewhere).
+
+        An object that ends in no zone the camera saw (a zone hidden under it) counts neither
+        way, so one missed zone does not hide the sorting rule.
+        """
         if len({z.colour for z in zone_tracks}) < 2:
             return False
         pushed = {s.target for segs in segments.values() for s in segs if s.label == "transport"}
-        if len(pushed) < 2:
-            return False
+        matches = 0
         for k in pushed:
             zone = self._zone_of(k)
-            colour = self.tracks.objects[self.sig.object_index[k]].colour
-            if zone is None or zone_tracks[zone].colour != colour:
+            if zone is None:
+                continue
+            if zone_tracks[zone].colour != self.tracks.objects[self.sig.object_index[k]].colour:
                 return False
-        return True
+            matches += 1
+        return matches >= 2
 
     def _zone_of(self, k: int, frame: int = -1) -> int | None:
         inside = np.flatnonzero(self.sig.in_zone[frame, k])
@@ -458,7 +463,6 @@ def _contact(
                             object=obj, attribute="colour", zones=b.names.zones[zone or 0]
                         )
                         text = f"push {obj} into the zone of its colour"
-                        family = "colour_sorting"
                     else:
                         ref = b.names.zones[zone] if zone is not None else "table"
                         offset = (0.0, 0.0)
@@ -473,7 +477,6 @@ def _contact(
                             if shared
                             else f"push {obj} into {ref}"
                         )
-                        family = family or "object_transport"
                 elif label == "rotate":
                     turn = turn_snapped(s.feature("object_turn_rad"))
                     goal = goals.ObjectPoseGoal(
@@ -484,7 +487,6 @@ def _contact(
                         position_tolerance_m=0.05,
                     )
                     text = f"turn {obj} by {math.degrees(turn):.0f} degrees in place"
-                    family = "object_rotate"
                 elif label == "detach":
                     goal = goals.ClearanceGoal(
                         reference=obj, distance_m=_r(max(0.02, s.feature("gap_end_m")), 0.005)
@@ -497,6 +499,8 @@ def _contact(
                     text = f"withdraw from {obj}"
                 suffix = f"_{obj}" if len(b.names.objects) > 1 else ""
                 sid = f"s_{label}{suffix}" + (f"_{role}" if len(leaders) > 1 else "")
+                if sid in comments:  # the robot came back to this object for another go
+                    sid += f"_{sum(1 for k in comments if k.startswith(sid)) + 1}"
                 start = b.keypoint_at(frames[0], tuple(members))
                 end = b.keypoint_at(frames[1], tuple(members))
                 seg = Segment(
@@ -519,6 +523,10 @@ def _contact(
                     edges.append(Edge(source=previous, target=sid, at=start))
                 previous = sid
     _fix_keypoint_order(segments, b)
+    if family is None:  # the scene family `lfdc eval` generates: what the contact work was
+        rotations = sum(s.label == "rotate" for s in segments)
+        pushes = sum(s.label == "transport" for s in segments)
+        family = "object_rotate" if rotations > pushes else "object_transport"
     return Inferred(
         family=family,
         entities=entities,
