@@ -111,6 +111,15 @@ def train_classifier(
         raise LfdcError(
             f"{demos}: no demo videos with ground truth (record them with `lfdc demo record`)"
         )
+    from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
+
+    # A demonstration whose task failed (a robot stuck pushing) teaches the wrong labels.
+    failed = [v for v in videos if not DemoGroundTruth.load(truth_path_for(v)).success]
+    videos = [v for v in videos if v not in failed]
+    if failed:
+        typer.echo(
+            f"skipping {len(failed)} failed demonstration(s): {', '.join(v.name for v in failed)}"
+        )
     labelled = [label_demo(v) for v in track(videos, description="labelling demos")]
     x, y, sources = training_matrix(labelled)
     model = clf.train(x, y, seed=seed, version=version, sources=[Path(s).name for s in sources])

@@ -1,0 +1,266 @@
+"""A gymnasium env over the simulator for the naive-SAC baseline of the behaviour tasks.
+
+One centralised agent drives every robot (the paper's SAC has a shared critic over all
+robots): the action is the (left, right) wheel speeds of all N robots in [-1, 1], scaled to
+the robots' top wheel speed; control runs at 10 Hz, six 1/60 s physics steps per action.
+Each episode is a fresh random scene from :func:`~lfdc.runtime.scene.generate_scene`, as
+long as the runtime's trial of that task, and is recorded at the control rate so the shared
+success checks (:mod:`lfdc.runtime.success`) judge it exactly as they judge the runtime.
+
+Observation (float32, metres, radians, seconds): per robot, the target (intruder or leader)
+relative to the robot in the robot's own frame (ahead, left), cos and sin of its heading,
+forward speed and yaw rate; then the target's table position, cos and sin of its heading,
+its velocity (vx, vy, omega) and whether it is on the table. An intruder that has not
+appeared yet is not seen: the table centre stands in for it and the flag is 0 (reward 0).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal, get_args
+
+import gymnasium as gym
+import numpy as np
+
+from lfdc.errors import LfdcError
+from lfdc.runtime.baseline.rewards import RewardTerms, RewardWeights, line_reward, ring_reward
+from lfdc.runtime.scene import Scene, generate_scene
+from lfdc.runtime.success import Rollout, Verdict, judge, path_slots
+from lfdc.runtime.world import World
+
+BehaviourFamily = Literal["intruder_attack", "leader_follower"]
+BEHAVIOUR_FAMILIES: tuple[str, ...] = get_args(BehaviourFamily)
+TARGET_KIND = {"intruder_attack": "intruder", "leader_follower": "leader"}
+
+# The behaviour tasks' goals, as in examples/intruder_attack.yaml and leader_follower.yaml.
+RING_RADIUS_M = 0.12
+LINE_SPACING_M = 0.08
+CONTROL_HZ = 10
+SUBSTEPS = 6  # 60 Hz physics / 10 Hz control
+CONTROL_DT_S = SUBSTEPS / 60.0
+# The intruder attack's ring segment has a 30 s timeout in the example task file.
+INTRUDER_EPISODE_S = 30.0
+# After the leader stops: time for the line to settle plus the success check's 3 s hold.
+FOLLOWER_SETTLE_S = 5.0
+# Training scenes draw seeds from [TRAIN_SEED_BASE, TRAIN_SEED_BASE + TRAIN_SEED_SPAN);
+# evaluation uses small seeds (seed + i), so no evaluated scene was ever trained on.
+TRAIN_SEED_BASE = 1_000_000
+TRAIN_SEED_SPAN = 1_000_000
+ROBOT_FEATURES = 6
+TARGET_FEATURES = 8
+
+
+def observation_scale(robots: int) -> np.ndarray:
+    """Typical size of each observation feature, to divide by before the policy sees it.
+
+    The env stays in SI units; the network gets inputs of order one (positions in 10 cm,
+    speeds as a fraction of the top speed, yaw rates over 10 rad/s, about a robot's top
+    rate for 0.15 m/s wheels 3 cm apart), which SB3's MLP learns from much faster.
+    """
+    robot = [0.1, 0.1, 1.0, 1.0, 0.15, 10.0]
+    target = [0.2, 0.2, 1.0, 1.0, 0.05, 0.05, 2.0, 1.0]
+    return np.array(robot * robots + target, dtype=np.float32)
+
+
+class ScaledObservation(gym.ObservationWrapper[np.ndarray, np.ndarray, np.ndarray]):
+    """:class:`BehaviourEnv` with its observation divided by :func:`observation_scale`."""
+
+    def __init__(self, env: BehaviourEnv) -> None:
+        super().__init__(env)
+        self.scale = observation_scale(env.robots)
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        return (observation / self.scale).astype(np.float32)
+
+
+def check_family(family: str) -> BehaviourFamily:
+    """``family`` if the baseline covers it, else a user error naming the ones it does."""
+    if family not in BEHAVIOUR_FAMILIES:
+        from lfdc.dsl.yamlio import did_you_mean
+
+        raise LfdcError(
+            f"the naive-SAC baseline covers the behaviour tasks only, not '{family}'"
+            f"{did_you_mean(family, BEHAVIOUR_FAMILIES)}; one of {', '.join(BEHAVIOUR_FAMILIES)}"
+        )
+    return family  # type: ignore[return-value]
+
+
+def episode_seconds(scene: Scene) -> float:
+    """Simulated length of one episode: the runtime trial's span for this scene's task."""
+    if scene.task == "intruder_attack":
+        return INTRUDER_EPISODE_S
+    leader = next(o for o in scene.objects if o.kind == "leader")
+    assert leader.path is not None  # a leader without a path fails the scene checks
+    pts = np.asarray(leader.path.points(), dtype=float)
+    length_m = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+    return leader.path.start_s + length_m / leader.path.speed_mps + FOLLOWER_SETTLE_S
+
+
+class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
+    """Centralised control of N robots for the intruder attack or the leader follower.
+
+    ``reset(options={"scene_seed": k})`` plays scene ``k``; without it the scene seed is drawn
+    from the env's generator inside the training range (see :data:`TRAIN_SEED_BASE`).
+    """
+
+    metadata = {"render_modes": []}  # noqa: RUF012 (gymnasium's convention)
+
+    def __init__(
+        self,
+        family: str,
+        robots: int,
+        *,
+        weights: RewardWeights | None = None,
+    ) -> None:
+        self.family = check_family(family)
+        if not 2 <= robots <= 10:
+            raise LfdcError(f"the baseline needs 2..10 robots, got {robots}")
+        self.robots = robots
+        self.weights = weights or RewardWeights()
+        self.target_kind = TARGET_KIND[self.family]
+        n_obs = ROBOT_FEATURES * robots + TARGET_FEATURES
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2 * robots,), np.float32)
+        self.world: World | None = None
+        self.scene: Scene | None = None
+        self._robot_hist: list[np.ndarray] = []
+        self._target_hist: list[np.ndarray] = []
+        self._steps = 0
+        self._max_steps = 0
+
+    # --- gymnasium API ---------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        if options and "scene_seed" in options:
+            scene_seed = int(options["scene_seed"])
+        else:
+            scene_seed = TRAIN_SEED_BASE + int(self.np_random.integers(TRAIN_SEED_SPAN))
+        scene = generate_scene(self.family, scene_seed, self.robots)
+        self.scene = scene
+        self.world = World(scene)
+        self._target_id = next(o.id for o in scene.objects if o.kind == self.target_kind)
+        self._robot_names = {f"robot:{r}" for r in self.world.robot_ids}
+        self._max_wheel = np.array(
+            [scene.robot_params(r).max_wheel_speed_mps for r in scene.robots]
+        )[:, None]
+        self._max_steps = round(episode_seconds(scene) / CONTROL_DT_S)
+        self._steps = 0
+        self._robot_hist = [self.world.robot_poses()]
+        self._target_hist = [self.world.object_poses()[self._target_id]]
+        return self._observation(), {"scene_seed": scene_seed}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        world = self._require_world()
+        a = np.clip(np.asarray(action, dtype=float).reshape(self.robots, 2), -1.0, 1.0)
+        world.set_wheel_speeds(a * self._max_wheel)
+        world.step(SUBSTEPS)
+        self._steps += 1
+        self._robot_hist.append(world.robot_poses())
+        self._target_hist.append(world.object_poses()[self._target_id])
+        terms = self._reward()
+        truncated = self._steps >= self._max_steps
+        info: dict[str, Any] = {
+            "mean_error_m": terms.mean_error_m,
+            "all_within": terms.all_within,
+            "contact_fraction": terms.contact_fraction,
+        }
+        if truncated:
+            verdict = self.judge()
+            info["is_success"] = verdict.success
+            info["verdict"] = verdict.reason
+        return self._observation(), terms.reward, False, truncated, info
+
+    # --- recording and judging -------------------------------------------------------------
+
+    def rollout(self) -> Rollout:
+        """The episode so far, sampled at the control rate, in the success checks' format."""
+        world = self._require_world()
+        return Rollout(
+            dt_s=CONTROL_DT_S,
+            robot_ids=tuple(world.robot_ids),
+            robot_poses=np.stack(self._robot_hist),
+            object_ids=(self._target_id,),
+            object_poses=np.stack(self._target_hist)[:, None, :],
+            object_kinds=(self.target_kind,),
+        )
+
+    def judge(self) -> Verdict:
+        """The shared success check on the episode so far (ring radius / line spacing)."""
+        if self.family == "intruder_attack":
+            return judge(self.family, self.rollout(), radius_m=RING_RADIUS_M)
+        return judge(self.family, self.rollout(), spacing_m=LINE_SPACING_M)
+
+    @property
+    def max_steps(self) -> int:
+        """Control steps in the current episode."""
+        return self._max_steps
+
+    # --- internals -------------------------------------------------------------------------
+
+    def _require_world(self) -> World:
+        if self.world is None:
+            raise RuntimeError("call reset() before step()")
+        return self.world
+
+    def _target_visible(self) -> bool:
+        return self._require_world().object_visible()[self._target_id]
+
+    def _contact_fraction(self) -> float:
+        touching: set[str] = set()
+        for pair in self._require_world().contacts():
+            touching |= pair & self._robot_names
+        return len(touching) / self.robots
+
+    def _reward(self) -> RewardTerms:
+        if not self._target_visible():
+            return RewardTerms(0.0, 0.0, 0.0, False, 0.0)
+        xy = self._robot_hist[-1][:, :2]
+        contact = self._contact_fraction()
+        target = self._target_hist[-1]
+        if self.family == "intruder_attack":
+            return ring_reward(
+                xy, target[:2], RING_RADIUS_M, contact_fraction=contact, weights=self.weights
+            )
+        leader_xy = np.stack(self._target_hist[:-1])[:, :2]
+        slots = path_slots(leader_xy, target, self.robots, LINE_SPACING_M)
+        return line_reward(xy, slots, contact_fraction=contact, weights=self.weights)
+
+    def _observation(self) -> np.ndarray:
+        world = self._require_world()
+        poses = self._robot_hist[-1]
+        vel = world.robot_velocities()
+        if self._target_visible():
+            target = self._target_hist[-1]
+            tv = world.object_velocities()[self._target_id]
+            ref = target[:2]
+            target_feat = [*ref, math.cos(target[2]), math.sin(target[2]), *tv, 1.0]
+        else:
+            t = world.scene.table
+            ref = np.array([t.width_m / 2, t.height_m / 2])
+            target_feat = [*ref, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+        d = ref - poses[:, :2]
+        # Where the target lies as each robot sees it (x forward, y left): a differential
+        # drive steers by that, and an MLP otherwise has to learn the rotation itself.
+        ahead, left = c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]
+        robot_feat = np.column_stack([ahead, left, c, s, vel])
+        return np.concatenate([robot_feat.ravel(), target_feat]).astype(np.float32)
+
+
+__all__ = [
+    "BEHAVIOUR_FAMILIES",
+    "CONTROL_DT_S",
+    "LINE_SPACING_M",
+    "RING_RADIUS_M",
+    "TRAIN_SEED_BASE",
+    "TRAIN_SEED_SPAN",
+    "BehaviourEnv",
+    "BehaviourFamily",
+    "ScaledObservation",
+    "check_family",
+    "episode_seconds",
+    "observation_scale",
+]
