@@ -1,7 +1,7 @@
 """The compiler against ground truth: keypoint F1 and segment-label accuracy.
 
 Records demos of all five tasks with seeds never used in development or classifier
-training (5000 + i), compiles each with ``compile_video`` (pixels only), and scores it
+training (from 5000 up; a demonstration whose task failed is skipped and listed), compiles each with ``compile_video`` (pixels only), and scores it
 against the demo's ``.truth.json``. Run twice: with the generator's default camera effects
 and with the effects turned up. Writes ``bench/results/compiler.json``.
 
@@ -128,14 +128,21 @@ def label_scores(result: CompileResult, truth: DemoGroundTruth) -> tuple[int, in
 
 def run(per_task: int, effects: dict | None, tmp: Path) -> dict:
     totals = np.zeros(7, dtype=np.int64)
-    per_demo = []
+    per_demo: list[dict] = []
+    skipped: list[dict] = []
     for task in DEMONSTRATORS:
-        for i in range(per_task):
-            seed = 5000 + i
+        done, seed = 0, 4999
+        while done < per_task:
+            seed += 1
             video = tmp / f"{task}_{seed}{'_heavy' if effects else ''}.mp4"
             spec = EffectsSpec(seed=seed, **effects) if effects else None
             record_demo(task, seed, None, video, effects=spec)
             truth = DemoGroundTruth.load(truth_path_for(video))
+            if not truth.success:  # a demonstration that failed demonstrates nothing
+                skipped.append({"task": task, "seed": seed})
+                print(f"  {task:17s} seed {seed}: the demonstration failed; next seed")
+                continue
+            done += 1
             start = time.perf_counter()
             try:
                 result = compile_video(video)
@@ -175,6 +182,7 @@ def run(per_task: int, effects: dict | None, tmp: Path) -> dict:
         "segment_label_accuracy": round(so / max(sn, 1), 4),
         "frame_label_accuracy": round(fo / max(fn_, 1), 4),
         "per_demo": per_demo,
+        "failed_demonstrations_skipped": skipped,
     }
 
 
