@@ -30,7 +30,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from lfdc.dsl.yamlio import atomic_write_text
+from lfdc.files import atomic_write_text
 
 OUT = Path(__file__).parent / "results" / "baseline.json"
 # (family, robots, the paper's baseline success rate, Table I)

@@ -46,7 +46,7 @@ def schema(
 ) -> None:
     """Write the JSON Schema of task files (generated from the models)."""
     from lfdc.dsl.taskfile import task_schema_text
-    from lfdc.dsl.yamlio import atomic_write_text
+    from lfdc.files import atomic_write_text
 
     text = task_schema_text()
     if output is None:

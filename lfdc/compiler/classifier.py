@@ -20,8 +20,8 @@ import numpy as np
 
 import lfdc
 from lfdc.compiler.segments import FEATURES, RobotSegment
-from lfdc.dsl.yamlio import atomic_write_bytes, atomic_write_text
 from lfdc.errors import LfdcError
+from lfdc.files import atomic_write_bytes, atomic_write_text
 
 CLASSIFIER_NAME = "segment_skills"
 STORE = Path(__file__).resolve().parents[1] / "skills_lib" / "classifiers"

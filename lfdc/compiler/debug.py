@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from lfdc.compiler.compile import CompileResult
-from lfdc.dsl.yamlio import atomic_write_bytes
+from lfdc.files import atomic_write_bytes
 
 SKILL_COLOURS = {
     "approach": "tab:blue",

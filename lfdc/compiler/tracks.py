@@ -16,8 +16,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from lfdc.dsl.yamlio import atomic_write_bytes
 from lfdc.errors import FileFormatError
+from lfdc.files import atomic_write_bytes
 
 FORMAT = "lfdc.tracks"
 FORMAT_VERSION = 1

@@ -9,7 +9,7 @@ import networkx as nx
 
 from lfdc.dsl.checks import order_graph
 from lfdc.dsl.graph import TaskGraph
-from lfdc.dsl.yamlio import atomic_write_bytes
+from lfdc.files import atomic_write_bytes
 
 
 def _layers(graph: nx.DiGraph) -> dict[str, tuple[float, float]]:

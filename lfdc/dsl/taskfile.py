@@ -18,7 +18,6 @@ from lfdc.dsl.checks import check_task
 from lfdc.dsl.graph import TaskGraph
 from lfdc.dsl.yamlio import (
     Diagnostic,
-    atomic_write_text,
     dump_yaml_text,
     format_loc,
     model_to_yaml_tree,
@@ -29,6 +28,7 @@ from lfdc.dsl.yamlio import (
     validate_document,
 )
 from lfdc.errors import TaskFileError
+from lfdc.files import atomic_write_text
 from lfdc.skills_lib.registry import SkillRegistry, default_registry
 
 SCHEMA_PATH = Path(__file__).with_name("schema") / "task-v1.schema.json"

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from lfdc.dsl.graph import TaskGraph
-from lfdc.dsl.yamlio import atomic_write_text
+from lfdc.files import atomic_write_text
 from lfdc.runtime.scene import generate_scene
 from lfdc.runtime.trial import TrialResult, run_trial, task_family
 

@@ -16,8 +16,8 @@ import numpy as np
 from pydantic import Field
 
 from lfdc.dsl.vocab import StrictModel
-from lfdc.dsl.yamlio import atomic_write_text
 from lfdc.errors import LfdcError
+from lfdc.files import atomic_write_text
 
 SkillName = Literal["approach", "move_to_contact", "detach", "retreat", "transport", "rotate"]
 ContactKind = Literal["object_robot", "object_object", "robot_robot"]

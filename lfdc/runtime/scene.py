@@ -18,7 +18,6 @@ from pydantic import Field, field_validator, model_validator
 from lfdc.dsl.vocab import PALETTE_BGR, ColourName, Shape, StrictModel
 from lfdc.dsl.yamlio import (
     Diagnostic,
-    atomic_write_text,
     did_you_mean,
     dump_yaml_text,
     format_loc,
@@ -27,6 +26,7 @@ from lfdc.dsl.yamlio import (
     node_position,
 )
 from lfdc.errors import SceneFileError
+from lfdc.files import atomic_write_text
 
 TaskFamily = Literal[
     "intruder_attack", "leader_follower", "object_transport", "object_rotate", "colour_sorting"

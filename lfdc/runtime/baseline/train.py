@@ -27,8 +27,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 import lfdc
-from lfdc.dsl.yamlio import atomic_write_bytes
 from lfdc.errors import LfdcError
+from lfdc.files import atomic_write_bytes
 from lfdc.runtime.baseline.env import (
     CONTROL_DT_S,
     TRAIN_SEED_BASE,
