@@ -15,10 +15,11 @@ from pathlib import Path
 
 import lfdc
 from lfdc.compiler import classifier as clf
-from lfdc.compiler.inference import Inferred, infer_task
+from lfdc.compiler.inference import infer_task
 from lfdc.compiler.keypoints import DemoKeypoint, find_keypoints
 from lfdc.compiler.segments import RobotSegment, merge_labelled, robot_segments
 from lfdc.compiler.signals import Signals, compute_signals
+from lfdc.compiler.task_builder import Inferred
 from lfdc.compiler.tracks import Tracks
 from lfdc.dsl.graph import TaskGraph
 from lfdc.dsl.header import CompileSettings, SourceDemo
