@@ -71,6 +71,16 @@ def write_timeline(result: CompileResult, path: str | os.PathLike[str]) -> Path:
     return Path(path)
 
 
+def _outlined(
+    img: np.ndarray, text: str, at: tuple[int, int], colour: tuple[int, int, int]
+) -> None:
+    """Text with a dark outline, readable on the table and on coloured objects."""
+    import cv2
+
+    cv2.putText(img, text, at, cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 2)
+    cv2.putText(img, text, at, cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour, 1)
+
+
 def write_debug_video(
     result: CompileResult, video: str | os.PathLike[str], path: str | os.PathLike[str]
 ) -> Path:
@@ -125,24 +135,12 @@ def write_debug_video(
                         1,
                         tipLength=0.4,
                     )
+                    _outlined(frame, str(robot.robot_id), px(x + 0.015, y + 0.02), (255, 255, 0))
+                # Skills in a panel: labels beside robots overlap when robots are close.
+                for row, robot in enumerate(tracks.robots):
                     skill = label_at[robot.robot_id][f]
-                    cv2.putText(
-                        frame,
-                        f"{robot.robot_id}:{skill}",
-                        px(x + 0.015, y + 0.02),
-                        cv2.FONT_HERSHEY_SIMPLEX,
-                        0.4,
-                        (0, 0, 0),
-                        2,
-                    )
-                    cv2.putText(
-                        frame,
-                        f"{robot.robot_id}:{skill}",
-                        px(x + 0.015, y + 0.02),
-                        cv2.FONT_HERSHEY_SIMPLEX,
-                        0.4,
-                        (255, 255, 0),
-                        1,
+                    _outlined(
+                        frame, f"robot {robot.robot_id}: {skill}", (8, 38 + 16 * row), (255, 255, 0)
                     )
                 if f in kp_frames:
                     kp = kp_frames[f]
