@@ -109,6 +109,51 @@ def test_unreadable_video_is_one_line_error(tmp_path: Path, content: bytes) -> N
     assert not out.exists() and list(tmp_path.iterdir()) == [video]
 
 
+def _no_markers(path: Path) -> None:
+    from lfdc.compiler.vision.synthetic import write_video
+
+    write_video(path, iter([np.full((480, 640, 3), 128, np.uint8)] * 10), 30)
+
+
+def _corner_hidden(path: Path) -> None:
+    from lfdc.compiler.vision import default_profile
+    from lfdc.compiler.vision.synthetic import Renderer, demo_scene, write_video
+
+    renderer = Renderer(demo_scene(n_frames=10, n_robots=2), default_profile())
+    frames = [renderer.frame(i) for i in range(10)]
+    for f in frames:
+        f[380:, :120] = 128  # the lower-left corner marker is always covered
+    write_video(path, iter(frames), 30)
+
+
+def _truncated(path: Path) -> None:
+    video = record_demo("intruder_attack", 3, None, path.with_name("full.mp4"))
+    data = video.read_bytes()
+    path.write_bytes(data[: len(data) // 3])
+    video.unlink()
+    truth_path_for(video).unlink()
+
+
+@pytest.mark.parametrize(
+    ("make", "says"),
+    [(_no_markers, "no ArUco markers"), (_corner_hidden, "table corner markers"), (_truncated, "")],
+    ids=["no_markers", "corners_never_seen", "truncated"],
+)
+def test_bad_video_cli_exit_1_and_no_file(tmp_path: Path, make, says: str) -> None:
+    video = tmp_path / "bad.mp4"
+    make(video)
+    out = tmp_path / "task.yaml"
+    proc = subprocess.run(
+        [sys.executable, "-m", "lfdc", "compile", str(video), "-o", str(out)],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 1, proc.stdout
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(video) in lines[0] and says in lines[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.mp4"]
+
+
 def test_cli_compile_writes_task_timeline_and_debug_video(compiled: dict, tmp_path: Path) -> None:
     import cv2
 
