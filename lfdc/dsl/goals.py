@@ -110,16 +110,6 @@ Goal = Annotated[
     Field(discriminator="type"),
 ]
 
-GoalType = Literal[
-    "relative_pose",
-    "formation_ring",
-    "formation_line",
-    "contact",
-    "object_pose",
-    "zone_by_attribute",
-    "clearance",
-]
-
 
 def goal_references(goal: object) -> list[tuple[str, str]]:
     """(field name, entity id) for every entity a goal names, for reference checks."""

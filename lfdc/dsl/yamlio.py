@@ -125,13 +125,6 @@ def parse_yaml_fast(text: str, filename: str, error_cls: type[FileFormatError]) 
         raise error_cls([Diagnostic(filename, 1, 1, "", f"YAML syntax: {exc}")]) from None
 
 
-def read_yaml_fast(
-    path: str | os.PathLike[str], error_cls: type[FileFormatError] = FileFormatError
-) -> Any:
-    """As :func:`read_yaml`, through :func:`parse_yaml_fast`."""
-    return parse_yaml_fast(read_text(path, error_cls), str(path), error_cls)
-
-
 def _yaml_node_position(node: Any, loc: Sequence[int | str]) -> tuple[int, int]:
     import yaml
 
