@@ -6,6 +6,7 @@ against the demo's ``.truth.json``. Run twice: with the generator's default came
 and with the effects turned up. Writes ``bench/results/compiler.json``.
 
     python bench/bench_compiler.py [--per-task 4]
+    python bench/bench_compiler.py --videos demos/*.mp4 [--classifier DIR]   # quick scoring
 
 Keypoints scored: object-robot contact begin/end, matched by robot, object and event within
 3 frames. The simulator's contacts are first put through the compiler's own minimum-duration
@@ -201,10 +202,40 @@ def run(per_task: int, effects: dict | None, tmp: Path) -> dict:
     }
 
 
+def score_videos(videos: list[Path], classifier: Path | None) -> None:
+    """Score already recorded demos (each with its .truth.json): a quick loop for tuning."""
+    from lfdc.compiler import classifier as clf
+
+    model = clf.load(classifier) if classifier else None
+    totals = np.zeros(7, dtype=np.int64)
+    for video in videos:
+        truth = DemoGroundTruth.load(truth_path_for(video))
+        result = compile_video(video, classifier=model)
+        kp, labels = keypoint_scores(result, truth), label_scores(result, truth)
+        totals += [*kp, *labels]
+        print(
+            f"{video.name}: keypoints tp/fp/fn {kp}; segments {labels[0]}/{labels[1]}; frames {labels[2] / labels[3]:.3f}"
+        )
+    tp, fp, fn, so, sn, fo, fn_ = (int(v) for v in totals)
+    p, r = tp / max(tp + fp, 1), tp / max(tp + fn, 1)
+    print(
+        f"keypoint F1 {2 * p * r / max(p + r, 1e-9):.3f}, segments {so / max(sn, 1):.3f}, frames {fo / max(fn_, 1):.3f}"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--per-task", type=int, default=4)
+    parser.add_argument(
+        "--videos", nargs="+", type=Path, help="only score these recorded demos (no results file)"
+    )
+    parser.add_argument(
+        "--classifier", type=Path, help="classifier folder (default: the library's)"
+    )
     args = parser.parse_args()
+    if args.videos:
+        score_videos(args.videos, args.classifier)
+        return
     results: dict[str, object] = {
         "machine": platform.platform(),
         "tolerance_frames": TOLERANCE_FRAMES,
