@@ -99,6 +99,15 @@ def _target(sig: Signals, j: int, a: int, b: int) -> int | None:
         return int(np.argmax(contact))
     gaps = sig.gap[a:b, j, :]
     visible = sig.object_visible[a:b, :]
+    # Moving away from the object it last touched (a retreat) is about that object, even
+    # when the next object is already nearer.
+    horizon = max(0, a - int(CONTEXT_S * sig.fps))
+    touched = np.flatnonzero(sig.contact[horizon:a, j, :].any(axis=0))
+    if len(touched):
+        last = max(touched, key=lambda k: np.flatnonzero(sig.contact[horizon:a, j, k])[-1])
+        g = gaps[:, last]
+        if np.isfinite(g[[0, -1]]).all() and g[-1] > g[0]:
+            return int(last)
     end_gap = np.where(visible[-1], gaps[-1], np.inf)
     return int(np.argmin(end_gap)) if np.isfinite(end_gap).any() else None
 
