@@ -10,7 +10,7 @@ from __future__ import annotations
 import hashlib
 import os
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import lfdc
@@ -39,8 +39,7 @@ class CompileResult:
     signals: Signals
     keypoints: list[DemoKeypoint]
     segments: list[RobotSegment]  # labelled and merged, per demo robot
-    inferred: Inferred
-    comments: dict[str, str] = field(default_factory=dict)
+    inferred: Inferred  # holds the comment written above each segment
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the task file (atomically, with a comment above every segment)."""
@@ -48,7 +47,7 @@ class CompileResult:
             f"Compiled by lfdc {lfdc.__version__} from {self.task.source.video if self.task.source else '?'}.\n"
             "Edit freely; check with `lfdc validate`."
         )
-        return save_task(self.task, path, header=header, segment_comments=self.comments)
+        return save_task(self.task, path, header=header, segment_comments=self.inferred.comments)
 
 
 def file_sha256(path: str | os.PathLike[str]) -> str:
@@ -115,7 +114,7 @@ def compile_tracks(
                 for p in problems
             ]
         )
-    return CompileResult(task, tracks, sig, keypoints, segments, inferred, inferred.comments)
+    return CompileResult(task, tracks, sig, keypoints, segments, inferred)
 
 
 def compile_video(

@@ -15,6 +15,7 @@ import numpy as np
 
 from lfdc.compiler.tracks import ObjectTrack, Tracks
 from lfdc.dsl.header import CompileSettings
+from lfdc.geometry import convex_polygon_distance
 
 
 def fill_gaps(values: np.ndarray) -> np.ndarray:
@@ -98,16 +99,7 @@ def footprint_vertices(
 
 def point_polygon_gap(px: np.ndarray, py: np.ndarray, vertices: np.ndarray) -> np.ndarray:
     """Distance (T,) from points to convex polygons (T, K, 2); 0 inside."""
-    a = vertices
-    b = np.roll(vertices, -1, axis=1)
-    p = np.stack([px, py], axis=-1)[:, None, :]
-    ab = b - a
-    t = np.clip(np.sum((p - a) * ab, axis=-1) / np.maximum(np.sum(ab * ab, axis=-1), 1e-12), 0, 1)
-    closest = a + t[..., None] * ab
-    dist = np.min(np.linalg.norm(p - closest, axis=-1), axis=1)
-    cross = ab[..., 0] * (p[..., 1] - a[..., 1]) - ab[..., 1] * (p[..., 0] - a[..., 0])
-    inside = np.all(cross >= 0, axis=1) | np.all(cross <= 0, axis=1)
-    return np.where(inside, 0.0, dist)
+    return np.maximum(convex_polygon_distance(np.stack([px, py], axis=-1), vertices), 0.0)
 
 
 def square_vertices(x: np.ndarray, y: np.ndarray, theta: np.ndarray, side_m: float) -> np.ndarray:

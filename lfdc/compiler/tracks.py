@@ -10,7 +10,7 @@ from __future__ import annotations
 import io
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Literal
 
@@ -114,18 +114,17 @@ class FrameQuality:
     def __post_init__(self) -> None:
         n = len(np.asarray(self.full_search))
         object.__setattr__(self, "full_search", _bool(self.full_search, n, "full_search"))
-        for name in (
-            "corners_seen",
-            "robots_observed",
-            "objects_observed",
-            "objects_partial",
-            "tracks_missing",
-        ):
+        for name in FrameQuality.names()[1:]:
             arr = np.asarray(getattr(self, name), dtype=np.int32)
             if arr.shape != (n,):
                 raise ValueError(f"{name}: expected shape ({n},), got {arr.shape}")
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+
+    @staticmethod
+    def names() -> tuple[str, ...]:
+        """The per-frame series, in declaration order (``full_search`` first)."""
+        return tuple(f.name for f in fields(FrameQuality))
 
     @property
     def occluded(self) -> np.ndarray:
@@ -187,14 +186,7 @@ class Tracks:
     def save(self, path: str | Path) -> Path:
         """Write the archive atomically; returns the path written."""
         arrays: dict[str, np.ndarray] = {"homography": self.homography}
-        for name in (
-            "full_search",
-            "corners_seen",
-            "robots_observed",
-            "objects_observed",
-            "objects_partial",
-            "tracks_missing",
-        ):
+        for name in FrameQuality.names():
             arrays[f"quality/{name}"] = getattr(self.quality, name)
         robots = []
         for i, r in enumerate(self.robots):

@@ -205,27 +205,13 @@ class _Canvas:
             hx, hy = z.width_m / 2, z.height_m / 2
             self.poly(
                 img,
-                np.array(
-                    [
-                        [z.x - hx, z.y - hy],
-                        [z.x + hx, z.y - hy],
-                        [z.x + hx, z.y + hy],
-                        [z.x - hx, z.y + hy],
-                    ]
-                ),
+                _rectangle(z.x, z.y, hx, hy),
                 colour,
             )
             hx, hy = hx - ZONE_BORDER_M, hy - ZONE_BORDER_M
             self.poly(
                 img,
-                np.array(
-                    [
-                        [z.x - hx, z.y - hy],
-                        [z.x + hx, z.y - hy],
-                        [z.x + hx, z.y + hy],
-                        [z.x - hx, z.y + hy],
-                    ]
-                ),
+                _rectangle(z.x, z.y, hx, hy),
                 fill,  # type: ignore[arg-type]
             )
         d = CORNER_MARKER_INSET_M
@@ -283,6 +269,18 @@ class _Canvas:
             src, span = self.marker_source(int(rid), marker, min(size - 0.003, marker * 1.22))
             self.paste_square(img, src, span, x, y, th)
         return img
+
+
+def _rectangle(cx: float, cy: float, half_w: float, half_h: float) -> np.ndarray:
+    """Corners of an axis-aligned rectangle (table metres), counter-clockwise."""
+    return np.array(
+        [
+            [cx - half_w, cy - half_h],
+            [cx + half_w, cy - half_h],
+            [cx + half_w, cy + half_h],
+            [cx - half_w, cy + half_h],
+        ]
+    )
 
 
 class OverheadCamera:

@@ -8,6 +8,7 @@ y up the image, headings in radians CCW from +x.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 from pathlib import Path
@@ -160,6 +161,11 @@ class LeaderPath(StrictModel):
         n = max(2, math.ceil(abs(c.sweep_rad) / math.radians(3)) + 1)
         angles = [c.start_rad + c.sweep_rad * k / (n - 1) for k in range(n)]
         return [(c.cx + c.radius_m * math.cos(a), c.cy + c.radius_m * math.sin(a)) for a in angles]
+
+    def length_m(self) -> float:
+        """Length of one pass along the route (the polyline of :meth:`points`)."""
+        pts = self.points()
+        return sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
 
 
 class ObjectSpec(StrictModel):

@@ -106,17 +106,7 @@ def track_video(
         robots = RobotTracker(profile.robots.id_min, profile.robots.id_max, fps)
         objects = ObjectTracker(spec, fps)
         zones = ZoneAccumulator()
-        q: dict[str, list] = {
-            k: []
-            for k in (
-                "full_search",
-                "corners_seen",
-                "robots_observed",
-                "objects_observed",
-                "objects_partial",
-                "tracks_missing",
-            )
-        }
+        q: dict[str, list] = {k: [] for k in FrameQuality.names()}
         half_px = _robot_window_half_px(h, profile, spec.roi_margin_px)
         corner_rois: list[tuple[int, int, int, int]] = []
         need_full = True

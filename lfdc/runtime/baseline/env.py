@@ -91,9 +91,7 @@ def episode_seconds(scene: Scene) -> float:
         return INTRUDER_EPISODE_S
     leader = next(o for o in scene.objects if o.kind == "leader")
     assert leader.path is not None  # a leader without a path fails the scene checks
-    pts = np.asarray(leader.path.points(), dtype=float)
-    length_m = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
-    return leader.path.start_s + length_m / leader.path.speed_mps + FOLLOWER_SETTLE_S
+    return leader.path.start_s + leader.path.length_m() / leader.path.speed_mps + FOLLOWER_SETTLE_S
 
 
 class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):

@@ -94,7 +94,7 @@ class LeaderFollower(Demonstrator):
         self.dir0 = unit(p1 - p0)
         self.trail = [p0.copy()]
         self.trail_s = [0.0]
-        self.end_s = path.start_s + _path_length(points) / path.speed_mps
+        self.end_s = path.start_s + path.length_m() / path.speed_mps
         self.order = self._assign()
 
     def _assign(self) -> list[int]:
@@ -139,11 +139,6 @@ class LeaderFollower(Demonstrator):
         return all(
             float(np.hypot(*(p[i] - self.slot_at(self.order[i])))) < 0.03 for i in range(self.n)
         )
-
-
-def _path_length(pts: list[tuple[float, float]]) -> float:
-    a = np.asarray(pts)
-    return float(np.hypot(*np.diff(a, axis=0).T).sum())
 
 
 class ObjectTransport(Demonstrator):

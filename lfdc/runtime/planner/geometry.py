@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lfdc.geometry import convex_polygon_distance
+
 # A robot is ~0.04 m across; 0.022 m bounds its footprint (marker plate included).
 ROBOT_RADIUS_M = 0.022
 DEFAULT_TABLE_SIZE_M = (0.80, 0.60)
@@ -137,19 +139,8 @@ def points_in_table(
 
 
 def point_polygon_distance(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
-    """Signed distance from ``points`` (M,2) to a CCW convex polygon: negative inside."""
-    p = np.atleast_2d(np.asarray(points, dtype=float))
-    v = np.asarray(vertices, dtype=float)
-    a = v[None, :, :]
-    ab = (np.roll(v, -1, axis=0) - v)[None, :, :]
-    ap = p[:, None, :] - a
-    t = np.clip(np.sum(ap * ab, axis=2) / np.sum(ab * ab, axis=2), 0.0, 1.0)
-    closest = a + t[..., None] * ab
-    dist = np.min(np.linalg.norm(p[:, None, :] - closest, axis=2), axis=1)
-    # Inside a CCW convex polygon every edge has the point on its left.
-    cross = ab[..., 0] * ap[..., 1] - ab[..., 1] * ap[..., 0]
-    inside = np.all(cross > 0.0, axis=1)
-    return np.where(inside, -dist, dist)
+    """Signed distance from ``points`` (M,2) to a convex polygon (K,2): negative inside."""
+    return convex_polygon_distance(np.atleast_2d(points), vertices)
 
 
 def obstacle_distance(points: np.ndarray, obstacle: Obstacle) -> np.ndarray:
