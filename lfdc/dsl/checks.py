@@ -210,6 +210,7 @@ def _role_robot_range(task: TaskGraph, role_ids: list[str]) -> tuple[int, int | 
 
 def _skills(task: TaskGraph, registry: SkillRegistry) -> Iterator[Problem]:
     to_learn = {spec.skill: spec for spec in task.learn}
+    kinds = task.entities.ids()
     learned_segments = {name for spec in task.learn for name in spec.segments}
     for i, seg in enumerate(task.segments):
         if seg.skill in to_learn:
@@ -229,8 +230,14 @@ def _skills(task: TaskGraph, registry: SkillRegistry) -> Iterator[Problem]:
         robots = _role_robot_range(task, seg.roles)
         if robots is None:
             continue  # already reported as an unknown role
-        for message in registry.get(seg.skill).signature_problems(seg.goal.type, *robots):
+        spec = registry.get(seg.skill)
+        for message in spec.signature_problems(seg.goal.type, *robots):
             yield Problem(("segments", i, "skill"), message)
+        for _, name in goal_references(seg.goal):
+            kind = kinds.get(name)
+            problem = spec.entity_problem(name, kind) if kind is not None else None
+            if problem is not None:
+                yield Problem(("segments", i, "skill"), problem)
 
 
 def order_graph(task: TaskGraph) -> nx.DiGraph:

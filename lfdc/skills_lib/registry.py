@@ -36,6 +36,8 @@ class SkillSpec:
     goal_types: frozenset[str]
     robots_min: int = 1
     robots_max: int | None = None
+    # Kinds of entity (object, zone, role, frame, table) the goal may name; None: any.
+    entity_kinds: frozenset[str] | None = None
     per_robot: bool = True
     description: str = ""
     metadata: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
@@ -43,6 +45,13 @@ class SkillSpec:
     @property
     def id(self) -> str:
         return f"{self.name}@{self.version}"
+
+    def entity_problem(self, name: str, kind: str) -> str | None:
+        """Why this skill cannot act on entity ``name`` of ``kind`` (None: it can)."""
+        if self.entity_kinds is None or kind in self.entity_kinds:
+            return None
+        accepted = ", ".join(sorted(self.entity_kinds))
+        return f"skill '{self.id}' does not act on {kind} '{name}' (acts on: {accepted})"
 
     def signature_problems(
         self, goal_type: str, robots_min: int, robots_max: int | None
@@ -156,6 +165,7 @@ APRIORI_SKILLS: tuple[SkillSpec, ...] = (
         kind="pd",
         entry_point="lfdc.skills_lib.pd:Detach",
         goal_types=frozenset({"clearance"}),
+        entity_kinds=frozenset({"object"}),
         description="back off the object a short distance",
     ),
     SkillSpec(

@@ -145,6 +145,11 @@ CASES: dict[str, tuple[str, str, list[str]]] = {
             "35:5: segments[2].skill: skill 'move_to_contact@1' does not accept goal type 'clearance' (accepts: contact)"
         ],
     ),
+    "skill_wrong_entity": (
+        "    skill: retreat@1\n    start: k1\n    end: k2\n    goal: {type: clearance, reference: box",
+        "    skill: detach@1\n    start: k1\n    end: k2\n    goal: {type: clearance, reference: goal",
+        ["35:5: segments[2].skill: skill 'detach@1' does not act on zone 'goal' (acts on: object)"],
+    ),
     "duplicate_segment": (
         "  - id: s_retreat",
         "  - id: s_contact",

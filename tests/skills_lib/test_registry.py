@@ -67,3 +67,12 @@ def test_importing_the_registry_loads_no_controller() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_entity_kinds_name_what_a_skill_acts_on() -> None:
+    detach = default_registry().get("detach@1")
+    assert detach.entity_problem("box", "object") is None
+    assert detach.entity_problem("goal", "zone") == (
+        "skill 'detach@1' does not act on zone 'goal' (acts on: object)"
+    )
+    assert default_registry().get("approach@1").entity_problem("ring", "role") is None
