@@ -85,7 +85,7 @@ def train_classifier(
     seed: Annotated[
         int, typer.Option(help="seed of the tree; recorded demos use seeds seed*1000+1000+i")
     ] = 0,
-    version: Annotated[int, typer.Option(help="version to store it as")] = 1,
+    version: Annotated[int, typer.Option(help="version to store it as")] = 2,
     output: Annotated[
         Path | None,
         typer.Option("-o", "--output", help="folder to write (default: the skill library)"),
@@ -95,7 +95,7 @@ def train_classifier(
     from rich.progress import track
 
     from lfdc.compiler import classifier as clf
-    from lfdc.compiler.labelled import label_demo, training_matrix
+    from lfdc.compiler.labelled import label_demo, label_sequences, training_matrix
     from lfdc.errors import LfdcError
 
     if record_per_task:
@@ -122,7 +122,14 @@ def train_classifier(
         )
     labelled = [label_demo(v) for v in track(videos, description="labelling demos")]
     x, y, sources = training_matrix(labelled)
-    model = clf.train(x, y, seed=seed, version=version, sources=[Path(s).name for s in sources])
+    model = clf.train(
+        x,
+        y,
+        label_sequences(labelled),
+        seed=seed,
+        version=version,
+        sources=[Path(s).name for s in sources],
+    )
     folder = clf.save(model, output or clf.store_path(version))
     typer.echo(
         f"wrote {folder}: {len(y)} segments from {len(videos)} demos, training accuracy {model.manifest['training_accuracy']:.3f}"

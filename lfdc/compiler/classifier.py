@@ -1,5 +1,12 @@
 """The segment classifier: a scikit-learn decision tree from segment features to skill labels.
 
+The tree judges each piece of a robot's timeline on its own; skills, though, come in an
+order (approach, move to contact, push, detach, retreat), so a robot's pieces are decoded
+together: the tree's class probabilities are the emissions of a hidden Markov chain whose
+transition probabilities are counted from the training timelines, and the Viterbi path
+is the labelling. An isolated piece the tree calls ``rotate`` in the middle of an approach
+costs more than it explains and is relabelled.
+
 It is trained from labelled segments of recorded demos (``lfdc classifier train``),
 reproducibly from a seed, and stored versioned in the skill library the way SB3 stores a
 policy: a folder with a JSON manifest (id, features, labels, library versions, the model's
@@ -44,37 +51,106 @@ class SegmentClassifier:
     def id(self) -> str:
         return f"{self.manifest['name']}@{self.manifest['version']}"
 
+    @property
+    def labels(self) -> list[str]:
+        return [str(v) for v in self.tree.classes_]
+
     def predict(self, segments: list[RobotSegment]) -> list[str]:
-        if not segments:
-            return []
-        x = np.array([s.features for s in segments], dtype=np.float64)
-        return [str(label) for label in self.tree.predict(x)]
+        """A label per segment: each robot's segments (in time order) decoded together."""
+        out = [""] * len(segments)
+        by_robot: dict[int, list[int]] = {}
+        for i, s in enumerate(segments):
+            by_robot.setdefault(s.robot, []).append(i)
+        log_start, log_step = self._log_transitions()
+        for rows in by_robot.values():
+            rows.sort(key=lambda i: segments[i].start)
+            x = np.array([segments[i].features for i in rows], dtype=np.float64)
+            path = viterbi(self.tree.predict_proba(x), log_start, log_step)
+            for i, k in zip(rows, path, strict=True):
+                out[i] = self.labels[k]
+        return out
+
+    def _log_transitions(self) -> tuple[np.ndarray, np.ndarray]:
+        table = self.manifest["transitions"]
+        labels = self.labels
+        start = np.log([table["start"][b] for b in labels])
+        step = np.log([[table[a][b] for b in labels] for a in labels])
+        return start, step
+
+
+# Floor under the tree's leaf probabilities: a pure leaf is evidence, not certainty.
+EMISSION_FLOOR = 1e-3
+
+
+def viterbi(emissions: np.ndarray, log_start: np.ndarray, log_step: np.ndarray) -> list[int]:
+    """Most probable state sequence of a chain with these (N, K) emission probabilities."""
+    log_e = np.log(np.clip(emissions, EMISSION_FLOOR, 1.0))
+    score = log_start + log_e[0]
+    back = []
+    for row in log_e[1:]:
+        cand = score[:, None] + log_step
+        back.append(np.argmax(cand, axis=0))
+        score = cand.max(axis=0) + row
+    path = [int(np.argmax(score))]
+    for b in reversed(back):
+        path.append(int(b[path[-1]]))
+    return path[::-1]
+
+
+def transition_table(sequences: list[list[str]], labels: list[str]) -> dict[str, dict[str, float]]:
+    """P(next label | label) and P(first label), counted with add-one smoothing."""
+    index = {name: k for k, name in enumerate(labels)}
+    counts = np.ones((len(labels) + 1, len(labels)))  # row 0: the start of a timeline
+    for seq in sequences:
+        prev = 0
+        for name in seq:
+            counts[prev, index[name]] += 1
+            prev = index[name] + 1
+    probs = counts / counts.sum(axis=1, keepdims=True)
+    return {
+        src: {dst: round(float(p), 6) for dst, p in zip(labels, row, strict=True)}
+        for src, row in zip(["start", *labels], probs, strict=True)
+    }
 
 
 def train(
-    x: np.ndarray, y: list[str], *, seed: int, version: int, sources: list[str], max_depth: int = 8
+    x: np.ndarray,
+    y: list[str],
+    sequences: list[list[str]],
+    *,
+    seed: int,
+    version: int,
+    sources: list[str],
+    max_depth: int = 8,
+    min_samples_leaf: int = 10,
 ) -> SegmentClassifier:
-    """Fit the tree on features ``x`` (rows in :data:`FEATURES` order) and labels ``y``."""
+    """Fit the tree on features ``x`` (rows in :data:`FEATURES` order) and labels ``y``, and
+    the label chain on ``sequences`` (each robot's labels in time order)."""
     from sklearn import __version__ as sklearn_version
     from sklearn.tree import DecisionTreeClassifier
 
     if len(y) == 0:
         raise ClassifierError("no labelled segments to train on")
     tree = DecisionTreeClassifier(
-        max_depth=max_depth, min_samples_leaf=2, class_weight="balanced", random_state=seed
+        max_depth=max_depth,
+        min_samples_leaf=min_samples_leaf,
+        class_weight="balanced",
+        random_state=seed,
     )
     tree.fit(x, np.asarray(y))
     labels, counts = np.unique(np.asarray(y), return_counts=True)
     manifest = {
         "name": CLASSIFIER_NAME,
         "version": version,
-        "kind": "sklearn.tree.DecisionTreeClassifier",
+        "kind": "sklearn.tree.DecisionTreeClassifier + Viterbi over skill transitions",
         "features": list(FEATURES),
         "labels": [str(v) for v in tree.classes_],
+        "transitions": transition_table(sequences, [str(v) for v in tree.classes_]),
         "training_counts": {str(k): int(v) for k, v in zip(labels, counts, strict=True)},
         "training_accuracy": float(tree.score(x, np.asarray(y))),
         "seed": seed,
         "max_depth": max_depth,
+        "min_samples_leaf": min_samples_leaf,
         "sources": sources,
         "lfdc_version": lfdc.__version__,
         "sklearn_version": sklearn_version,
@@ -118,8 +194,11 @@ def load(folder: str | os.PathLike[str] | None = None) -> SegmentClassifier:
         raise ClassifierError(f"{path}: cannot read classifier: {exc}") from None
     if hashlib.sha256(blob).hexdigest() != manifest.get("sha256"):
         raise ClassifierError(f"{path}: {MODEL_FILE} does not match the hash in its manifest")
-    if manifest.get("features") != list(FEATURES):
+    if manifest.get("features") != list(FEATURES) or "transitions" not in manifest:
         raise ClassifierError(
             f"{path}: trained on other features than this lfdc computes; retrain it"
         )
-    return SegmentClassifier(pickle.loads(blob), manifest)
+    model = SegmentClassifier(pickle.loads(blob), manifest)
+    if set(manifest["transitions"]) != {"start", *model.labels}:
+        raise ClassifierError(f"{path}: its transition table does not match its labels")
+    return model

@@ -12,10 +12,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import median_filter
 
 from lfdc.compiler.tracks import ObjectTrack, Tracks
 from lfdc.dsl.header import CompileSettings
 from lfdc.geometry import convex_polygon_distance
+
+TURNING_RAD_S = 0.15  # an object turning faster than this is moving
 
 
 def fill_gaps(values: np.ndarray) -> np.ndarray:
@@ -42,6 +45,23 @@ def speed(x: np.ndarray, y: np.ndarray, fps: float, half_window: int = 3) -> np.
     """Speed (m/s) from positions smoothed over ``2 * half_window + 1`` frames."""
     xs, ys = smooth(fill_gaps(x), half_window), smooth(fill_gaps(y), half_window)
     return np.hypot(np.gradient(xs), np.gradient(ys)) * fps
+
+
+def angular_speed(theta: np.ndarray, fps: float, half_window: int = 10) -> np.ndarray:
+    """|d theta / dt| (rad/s) over ``2 * half_window`` frames of a median-filtered angle.
+
+    A contour's orientation is quantised by the pixel grid: it jumps a few hundredths of a
+    radian between frames, and for a few frames at a time, while the object stands still.
+    The median removes single-frame jumps and the wide difference spreads the rest below
+    :data:`TURNING_RAD_S`, which a pushed turn (0.2 rad/s and more) clears.
+    """
+    n = len(theta)
+    if n < 2:
+        return np.zeros(n)
+    th = median_filter(fill_gaps(theta), size=5, mode="nearest")
+    idx = np.arange(n)
+    lo, hi = np.maximum(idx - half_window, 0), np.minimum(idx + half_window, n - 1)
+    return np.abs(th[hi] - th[lo]) * fps / (hi - lo)
 
 
 def debounce(mask: np.ndarray, min_frames: int) -> np.ndarray:
@@ -215,9 +235,9 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         if obj.shape != "cylinder" and np.isfinite(obj.theta).any():
             oth[:, k] = fill_gaps(unwrap_nan(obj.theta, obj.symmetry_rad or 2 * math.pi))
         v = speed(obj.x, obj.y, fps)
-        spin = np.abs(np.gradient(smooth(np.nan_to_num(oth[:, k]), 3))) * fps
+        spin = angular_speed(oth[:, k], fps) if np.isfinite(oth[:, k]).any() else np.zeros(t)
         omoving[:, k] = debounce(
-            ((v > settings.motion_speed_mps / 2) | (spin > 0.1)) & ovis[:, k], min_frames
+            ((v > settings.motion_speed_mps / 2) | (spin > TURNING_RAD_S)) & ovis[:, k], min_frames
         )
         for j in range(n_r):
             gap[:, j, k] = robot_object_gap(

@@ -103,3 +103,26 @@ def test_marked_box_heading_is_absolute(tmp_path: Path) -> None:
     v = t.valid
     err = np.angle(np.exp(1j * (t.theta[v] - np.asarray(o.theta)[v])))
     assert math.degrees(float(np.sqrt(np.mean(err**2)))) <= 2.0
+
+
+@pytest.mark.parametrize("colour", ["orange", "red", "yellow", "blue"])
+def test_zone_of_the_table_frames_hue_is_found(colour: str) -> None:
+    # The table's brown frame shares orange's hue: its ring encloses every zone, which must
+    # still count as an outer boundary.
+    from lfdc.compiler.vision.objects import ColourShapeDetector
+    from lfdc.runtime.camera import OverheadCamera
+    from lfdc.runtime.world import World
+
+    scene = scene_mod.generate_scene("object_transport", 1)
+    zone = scene.zones[0].model_copy(update={"colour": colour})
+    scene = scene.model_copy(update={"zones": [zone]})
+    cam = OverheadCamera(scene.camera, scene.table)
+    frame = cam.render(World(scene).state())
+    detector = ColourShapeDetector(default_profile().object_profile())
+    zones = [
+        d
+        for d in detector.detect(frame, np.linalg.inv(cam.homography_table_to_pixel))
+        if d.kind == "zone"
+    ]
+    assert [d.colour for d in zones] == [colour]
+    assert math.hypot(zones[0].x - zone.x, zones[0].y - zone.y) <= 0.005

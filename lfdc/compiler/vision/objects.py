@@ -167,13 +167,16 @@ class ColourShapeDetector:
         self, mask: np.ndarray, colour: str, kind: Kind, h: np.ndarray, offset: tuple[int, int]
     ) -> list[ObjectDetection]:
         ds = self.downscale
-        mode = cv2.RETR_EXTERNAL if kind == "zone" else cv2.RETR_CCOMP
-        contours, hier = cv2.findContours(mask, mode, cv2.CHAIN_APPROX_SIMPLE, offset=offset)
+        # CCOMP, not EXTERNAL: a zone whose hue matches the table's frame (orange on a
+        # brown frame) lies inside the frame's ring, and is an outer boundary all the same.
+        contours, hier = cv2.findContours(
+            mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE, offset=offset
+        )
         min_side = self.table.zones.min_side_m if kind == "zone" else self.table.min_side_m
         # Contour points lie on boundary pixel centres: half a (small) pixel inside the edge.
         found: list[ObjectDetection] = []
         for ci, c in enumerate(contours):
-            if len(c) < 3 or (kind != "zone" and hier[0, ci, 3] != -1):
+            if len(c) < 3 or hier[0, ci, 3] != -1:
                 continue
             x, y, w, hh = cv2.boundingRect(c)
             # A rotated rectangle's short side is no longer than its bounding box's.

@@ -9,6 +9,7 @@ while teleoperating and makes the recorded skill labels exact by construction.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable, Iterator
 
 import numpy as np
@@ -22,6 +23,7 @@ CONTROL_EVERY = 3  # physics steps per control tick (20 Hz)
 Tick = tuple[tuple[float, float], str | None, str | None]  # wheels, skill, target
 Program = Iterator[Tick]
 IDLE: tuple[float, float] = (0.0, 0.0)
+STUCK_S = 2.0  # an approach that makes no progress for this long is given up
 
 
 class Demonstrator:
@@ -78,7 +80,8 @@ class Demonstrator:
                 self.skills[i] = (None, None)
                 continue
             cmd[i] = wheels
-            self.skills[i] = (skill, target)
+            # Hands off the sticks is idle, whatever the plan: labels say what a viewer sees.
+            self.skills[i] = (skill, target) if wheels != IDLE else (None, None)
         return cmd
 
     def over(self) -> bool:
@@ -117,15 +120,23 @@ class Demonstrator:
         face: Callable[[], float] | None = None,
         timeout_s: float = 25.0,
         overshoot: bool = False,
+        avoid_robots: bool = False,
+        give_up_stuck: bool = False,
     ) -> Program:
-        """Drive to a (moving) point, going around ``avoid`` and every other object."""
+        """Drive to a (moving) point, going around ``avoid`` and every other object (and,
+        with ``avoid_robots``, round the other robots). With ``give_up_stuck``, stop when
+        blocked for :data:`STUCK_S`, as a person stops pushing against what is in the way."""
         yield from self.wait(self.teleop.reaction_delay_s(), None, None)
         # Half the time the operator stops a little late and comes back: a small overshoot.
         late = overshoot and self.rng.random() < 0.5
         overshoot_m = float(self.rng.uniform(0.004, 0.012)) if late else 0.0
         past: np.ndarray | None = None  # the overshoot direction, fixed when close
+        recent: deque[np.ndarray] = deque(maxlen=round(STUCK_S / self.tick_s))
         for _ in range(round(timeout_s / self.tick_s)):
             p = self.pose(i)
+            recent.append(p)
+            if give_up_stuck and len(recent) == recent.maxlen and _still(recent[0], p):
+                break
             g = goal()
             dist = float(np.hypot(*(g - p[:2])))
             if overshoot_m > 0 and past is None and dist < 0.04:
@@ -138,7 +149,7 @@ class Demonstrator:
                     g = beyond
             elif dist < tol:
                 break
-            aim = self.around_obstacles(p, g, avoid)
+            aim = self.around_obstacles(p, g, avoid, robot=i if avoid_robots else None)
             yield self.teleop.goto(i, p, aim, speed, tol_m=0.0), "approach", target
         if face is not None:
             for _ in range(round(3.0 / self.tick_s)):
@@ -148,26 +159,38 @@ class Demonstrator:
                     break
                 yield wheels, "approach", target
 
-    def around_obstacles(self, p: np.ndarray, goal: np.ndarray, target: str | None) -> np.ndarray:
-        """The goal, or a detour waypoint round the nearest object in the way."""
+    def around_obstacles(
+        self, p: np.ndarray, goal: np.ndarray, target: str | None, robot: int | None = None
+    ) -> np.ndarray:
+        """The goal, or a detour waypoint round the nearest object (or robot) in the way.
+
+        Another robot is an obstacle unless it stands next to the goal (a pushing partner).
+        """
         visible = self.world.object_visible()
         poses = self.world.object_poses()
         ids = [o for o, spec in self.specs.items() if spec.kind != "leader" and visible[o]]
         if target is not None and target not in ids:
             ids.append(target)
-        ids.sort(key=lambda o: float(np.hypot(*(poses[o][:2] - p[:2]))))
-        for oid in ids:
-            spec = self.specs[oid]
-            aim = detour(p[:2], goal, poses[oid][:2], spec.size_m * 0.71 + 0.035)
+        obstacles = [(poses[o][:2], self.specs[o].size_m * 0.71 + 0.035, True) for o in ids]
+        if robot is not None:
+            clear = 0.05  # two half-diagonals of a 4 cm robot, plus a margin
+            for j, q in enumerate(self.world.robot_poses()[:, :2]):
+                if j != robot and float(np.hypot(*(goal - q))) > clear:
+                    obstacles.append((q, clear, False))
+        obstacles.sort(key=lambda o: float(np.hypot(*(o[0] - p[:2]))))
+        for centre, clear_m, far_ok in obstacles:
+            aim = detour(p[:2], goal, centre, clear_m, far_ok)
             if aim is not goal:
                 return aim
         return goal
 
     def detach_and_retreat(self, i: int, oid: str, back_m: float = 0.035) -> Program:
-        """Back off the object, then move away from it."""
-        steps = max(1, round(back_m / 0.05 / self.tick_s))
-        for _ in range(steps):
-            yield self.teleop.straight(-0.05), "detach", oid
+        """Back off the object (when still at it), then move away from it."""
+        c, p = self.obj(oid), self.pose(i)[:2]
+        reach = support(self.specs[oid].shape, self.specs[oid].size_m, c, unit(p - c[:2]))
+        if float(np.hypot(*(p - c[:2]))) - reach < 0.03:  # robot half-width plus a centimetre
+            for _ in range(max(1, round(back_m / 0.05 / self.tick_s))):
+                yield self.teleop.straight(-0.05), "detach", oid
         c = self.obj(oid)[:2]
         p = self.pose(i)[:2]
         away = unit(p - c)
@@ -178,7 +201,13 @@ class Demonstrator:
         yield from (
             (w, "retreat", oid)
             for w, _, _ in self.approach(
-                i, lambda: dest, avoid=oid, speed=0.08, tol=0.01, timeout_s=6.0
+                i,
+                lambda: dest,
+                avoid=oid,
+                speed=0.08,
+                tol=0.01,
+                timeout_s=6.0,
+                give_up_stuck=True,
             )
         )
 
@@ -210,12 +239,20 @@ class Demonstrator:
         elapsed = 0.0
         while elapsed < timeout_s and not done():
             for w, s, _ in self.approach(
-                i, lambda: contact_point(0.025), avoid=oid, tol=0.012, target=oid
+                i,
+                lambda: contact_point(0.025),
+                avoid=oid,
+                tol=0.012,
+                target=oid,
+                avoid_robots=True,
+                give_up_stuck=True,
             ):
+                if done():  # the partners finished the job meanwhile
+                    return
                 elapsed += self.tick_s
                 yield w, s, oid
             for _ in range(round(4.0 / self.tick_s)):  # move to contact
-                if self.touching(i, oid):
+                if self.touching(i, oid) or done():
                     break
                 elapsed += self.tick_s
                 yield (
@@ -224,14 +261,14 @@ class Demonstrator:
                     oid,
                 )
             self.ready.add(i)
-            for tick in self.wait_for_team(team, "move_to_contact", oid):
+            for tick in self.wait_for_team(team):
                 elapsed += self.tick_s
                 yield tick
             lost = 0
             while elapsed < timeout_s and not done():
                 if not set(team) <= self.ready:  # a partner slipped off: hold still
                     elapsed += self.tick_s
-                    yield IDLE, "move_to_contact", oid
+                    yield IDLE, None, None
                     continue
                 p = self.pose(i)
                 c = self.obj(oid)
@@ -255,14 +292,12 @@ class Demonstrator:
                     oid,
                 )
 
-    def wait_for_team(
-        self, team: tuple[int, ...], skill: str, target: str, timeout_s: float = 15.0
-    ) -> Program:
-        """Hold still until every robot of ``team`` is ready."""
+    def wait_for_team(self, team: tuple[int, ...], timeout_s: float = 15.0) -> Program:
+        """Hold still (idle) until every robot of ``team`` is ready."""
         for _ in range(round(timeout_s / self.tick_s)):
             if set(team) <= self.ready:
                 return
-            yield IDLE, skill, target
+            yield IDLE, None, None
 
     def turn_to(self, i: int, heading: float, skill: str | None, target: str | None) -> Program:
         for _ in range(round(3.0 / self.tick_s)):
@@ -270,6 +305,12 @@ class Demonstrator:
             if abs(wrap_angle(heading - float(p[2]))) < 0.05:
                 return
             yield self.teleop.goto(i, p, p[:2], 0.0, face=heading), skill, target
+
+
+def _still(before: np.ndarray, now: np.ndarray) -> bool:
+    """Neither moved 5 mm nor turned 0.1 rad between two poses."""
+    moved = float(np.hypot(*(now[:2] - before[:2])))
+    return moved < 0.005 and abs(wrap_angle(float(now[2] - before[2]))) < 0.1
 
 
 def angle_of(v: np.ndarray) -> float:

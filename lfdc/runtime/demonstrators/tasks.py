@@ -159,7 +159,10 @@ class ObjectTransport(Demonstrator):
         return np.array([self.zone.x, self.zone.y])
 
     def delivered(self) -> bool:
-        return float(np.hypot(*(self.obj(self.box.id)[:2] - self.goal()))) < 0.02
+        """Well inside the zone: the centre 3 cm or more from every edge."""
+        c = self.obj(self.box.id)[:2]
+        z = self.zone
+        return abs(c[0] - z.x) <= z.width_m / 2 - 0.03 and abs(c[1] - z.y) <= z.height_m / 2 - 0.03
 
     def program(self, i: int) -> Program:
         if i > 1:
@@ -218,7 +221,7 @@ class ObjectRotate(Demonstrator):
                 oid,
             )
         self.ready.add(i)
-        yield from self.wait_for_team((0, 1), "move_to_contact", oid)
+        yield from self.wait_for_team((0, 1))
         for _ in range(round(60.0 / self.tick_s)):
             if self.turned >= self.goal_turn:
                 break

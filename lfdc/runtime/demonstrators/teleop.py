@@ -31,15 +31,19 @@ def support(shape: str, size_m: float, pose: Vec, direction: Vec) -> float:
     return float(np.max((pts - pose[:2]) @ direction))
 
 
-def detour(p: Vec, target: Vec, centre: Vec, clear_m: float) -> Vec:
-    """``target``, or a waypoint on a circle around ``centre`` when the straight line cuts it."""
+def detour(p: Vec, target: Vec, centre: Vec, clear_m: float, far_target_ok: bool = True) -> Vec:
+    """``target``, or a waypoint on a circle around ``centre`` when the straight line cuts it.
+
+    ``far_target_ok``: ignore the obstacle when the target lies well beyond it (objects,
+    which a push can nudge aside); a robot in the way is always driven round.
+    """
     seg = target - p
     length2 = float(seg @ seg)
     t = 0.0 if length2 < 1e-12 else float(np.clip((centre - p) @ seg / length2, 0.0, 1.0))
     closest = p + t * seg
-    if (
-        float(np.hypot(*(closest - centre))) >= clear_m
-        or float(np.hypot(*(target - centre))) >= float(np.hypot(*(p - centre))) + 0.2
+    if float(np.hypot(*(closest - centre))) >= clear_m or (
+        far_target_ok
+        and float(np.hypot(*(target - centre))) >= float(np.hypot(*(p - centre))) + 0.2
     ):
         return target
     a_p = math.atan2(p[1] - centre[1], p[0] - centre[0])

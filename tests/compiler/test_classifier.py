@@ -1,0 +1,72 @@
+"""The segment classifier's sequence decoding: transitions counted, Viterbi over a timeline."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from lfdc.compiler import classifier as clf
+from lfdc.compiler.segments import FEATURES, RobotSegment
+
+
+def test_transition_table_counts_with_add_one_smoothing() -> None:
+    table = clf.transition_table([["a", "b", "b"], ["a"]], ["a", "b"])
+    assert table["start"] == {"a": 0.75, "b": 0.25}  # (2+1)/(2+2), (0+1)/(2+2)
+    assert table["a"] == {"a": pytest.approx(1 / 3, abs=1e-6), "b": pytest.approx(2 / 3, abs=1e-6)}
+    assert table["b"] == {"a": pytest.approx(1 / 3, abs=1e-6), "b": pytest.approx(2 / 3, abs=1e-6)}
+    for row in table.values():
+        assert math.isclose(sum(row.values()), 1.0, abs_tol=1e-5)
+
+
+def test_viterbi_overrules_an_isolated_piece_the_chain_forbids() -> None:
+    # Emissions say a, b, a, but b -> a almost never happens and a -> a is the rule.
+    emissions = np.array([[0.9, 0.1], [0.4, 0.6], [0.9, 0.1]])
+    start = np.log([0.5, 0.5])
+    sticky = np.log([[0.95, 0.05], [0.05, 0.95]])
+    assert clf.viterbi(emissions, start, sticky) == [0, 0, 0]
+    free = np.log([[0.5, 0.5], [0.5, 0.5]])  # with no preference the tree decides
+    assert clf.viterbi(emissions, start, free) == [0, 1, 0]
+
+
+def test_viterbi_keeps_a_strong_change() -> None:
+    emissions = np.array([[0.99, 0.01], [0.01, 0.99], [0.01, 0.99]])
+    sticky = np.log([[0.9, 0.1], [0.1, 0.9]])
+    assert clf.viterbi(emissions, np.log([0.5, 0.5]), sticky) == [0, 1, 1]
+
+
+def _segment(robot: int, start: int, value: float) -> RobotSegment:
+    features = tuple(value for _ in FEATURES)
+    return RobotSegment(robot, start, start + 10, None, features)
+
+
+def test_trained_model_decodes_each_robot_separately(tmp_path) -> None:
+    rng = np.random.default_rng(0)
+    # Feature value ~0 means "a", ~1 means "b"; timelines run a, a, b.
+    x = np.concatenate(
+        [rng.normal(0, 0.05, (40, len(FEATURES))), rng.normal(1, 0.05, (20, len(FEATURES)))]
+    )
+    y = ["a"] * 40 + ["b"] * 20
+    model = clf.train(x, y, [["a", "a", "b"]] * 20, seed=0, version=9, sources=["synthetic"])
+    model = clf.load(clf.save(model, tmp_path / "m"))
+    # Robot 7's pieces are given out of order; robot 3's timeline is interleaved with it.
+    segments = [
+        _segment(7, 20, 1.0),
+        _segment(3, 0, 0.0),
+        _segment(7, 0, 0.0),
+        _segment(3, 10, 1.0),
+    ]
+    assert model.predict(segments) == ["b", "a", "a", "b"]
+    assert model.manifest["transitions"]["start"] == {
+        "a": pytest.approx(21 / 22, abs=1e-6),
+        "b": pytest.approx(1 / 22, abs=1e-6),
+    }
+
+
+def test_manifest_without_transitions_is_refused(tmp_path) -> None:
+    x = np.zeros((4, len(FEATURES)))
+    model = clf.train(x, ["a"] * 4, [["a"] * 4], seed=0, version=9, sources=[])
+    model.manifest.pop("transitions")
+    with pytest.raises(clf.ClassifierError, match="retrain"):
+        clf.load(clf.save(model, tmp_path / "m"))
