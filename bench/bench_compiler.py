@@ -1,12 +1,12 @@
 """The compiler against ground truth: keypoint F1 and segment-label accuracy.
 
 Records demos of all five tasks with seeds never used in development or classifier
-training (from 9000 up; a demonstration whose task failed is skipped and listed), compiles
+training (from 9100 up; a demonstration whose task failed is skipped and listed), compiles
 each with ``compile_video`` (pixels only), and scores it against the demo's
 ``.truth.json``. Run twice: with the generator's default camera effects and with the
 effects turned up. Writes ``bench/results/compiler.json``.
 
-    python bench/bench_compiler.py [--per-task 4] [--first-seed 9000]
+    python bench/bench_compiler.py [--per-task 4] [--first-seed 9100]
     python bench/bench_compiler.py --videos demos/*.mp4 [--classifier DIR]   # quick scoring
 
 Keypoints: every kind the compiler emits (object-robot contact, object-object contact and
@@ -47,7 +47,7 @@ from lfdc.runtime.scene import EffectsSpec
 
 RESULTS = Path(__file__).resolve().parent / "results" / "compiler.json"
 TOLERANCE_FRAMES = 3
-FIRST_SEED = 9000
+FIRST_SEED = 9100
 KEYPOINT_TYPES = ("object_robot", "object_object", "robot_robot", "behaviour_trigger")
 HEAVY = {"noise_sigma": 8.0, "blur_sigma_px": 1.2, "lighting_gradient": 0.4, "tilt_px": 4.0}
 

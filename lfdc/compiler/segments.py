@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from lfdc.compiler.keypoints import DemoKeypoint
-from lfdc.compiler.signals import Signals, debounce
+from lfdc.compiler.signals import Signals, debounce, smooth
 
 SLOW_MPS = 0.06  # below this a moving robot is creeping (move to contact, pushing)
 
@@ -34,6 +34,7 @@ FEATURES: tuple[str, ...] = (
     "object_turn_rad",
     "object_shift_m",
     "object_moves_alone",
+    "toward_object_mps",
     "moving_frac",
     "path_m",
     "net_shift_m",
@@ -145,6 +146,7 @@ def segment_features(sig: Signals, j: int, a: int, b: int, target: int | None) -
             object_turn_rad=0.0,
             object_shift_m=0.0,
             object_moves_alone=0.0,
+            toward_object_mps=0.0,
             target_appeared=0.0,
             since_contact_s=CONTEXT_S,
             until_contact_s=CONTEXT_S,
@@ -174,6 +176,9 @@ def segment_features(sig: Signals, j: int, a: int, b: int, target: int | None) -
             object_turn_rad=turn,
             object_shift_m=float(np.hypot(*(sig.object_xy[b - 1, k] - sig.object_xy[a, k]))),
             object_moves_alone=float((om & ~touched_by_any).mean()),
+            # Closing in or backing off: a retreat drives away from its object even when a
+            # pushed object runs away from a robot that follows it.
+            toward_object_mps=_toward(sig, j, k, a, b),
             target_appeared=float(
                 bool(vis.any()) and not bool(vis[: max(1, int(fps * 0.2))].any())
             ),
@@ -182,6 +187,15 @@ def segment_features(sig: Signals, j: int, a: int, b: int, target: int | None) -
             until_contact_s=_time_to_contact(sig.contact[b:, j, k], fps),
         )
     return tuple(values[name] for name in FEATURES)
+
+
+def _toward(sig: Signals, j: int, k: int, a: int, b: int) -> float:
+    """Mean speed (m/s) of robot ``j`` towards object ``k``'s centre over frames ``a..b``."""
+    xy = sig.robot_xy[:, j]
+    vel = np.stack([np.gradient(smooth(xy[:, d], 3)) for d in (0, 1)], axis=-1)[a:b] * sig.fps
+    to_obj = sig.object_xy[a:b, k] - xy[a:b]
+    unit = to_obj / np.maximum(np.hypot(*to_obj.T), 1e-6)[:, None]
+    return float(np.mean(np.sum(vel * unit, axis=1)))
 
 
 def _time_to_contact(contact: np.ndarray, fps: float) -> float:

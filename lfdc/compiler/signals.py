@@ -18,7 +18,7 @@ from lfdc.compiler.tracks import ObjectTrack, Tracks
 from lfdc.dsl.header import CompileSettings
 from lfdc.geometry import convex_polygon_distance
 
-TURNING_RAD_S = 0.15  # an object turning faster than this is moving
+TURNING_RAD_S = 0.25  # an object turning faster than this is moving
 
 
 def fill_gaps(values: np.ndarray) -> np.ndarray:
@@ -47,18 +47,19 @@ def speed(x: np.ndarray, y: np.ndarray, fps: float, half_window: int = 3) -> np.
     return np.hypot(np.gradient(xs), np.gradient(ys)) * fps
 
 
-def angular_speed(theta: np.ndarray, fps: float, half_window: int = 10) -> np.ndarray:
+def angular_speed(theta: np.ndarray, fps: float, half_window: int = 15) -> np.ndarray:
     """|d theta / dt| (rad/s) over ``2 * half_window`` frames of a median-filtered angle.
 
-    A contour's orientation is quantised by the pixel grid: it jumps a few hundredths of a
-    radian between frames, and for a few frames at a time, while the object stands still.
-    The median removes single-frame jumps and the wide difference spreads the rest below
-    :data:`TURNING_RAD_S`, which a pushed turn (0.2 rad/s and more) clears.
+    A contour's orientation is quantised by the pixel grid and bent by whatever touches the
+    object (a zone's painted border of the same colour): it jumps by up to ~0.15 rad, for a
+    few frames at a time, while the object stands still. The median removes short jumps and
+    the one-second difference spreads the rest below :data:`TURNING_RAD_S`, which a pushed
+    turn (0.4 rad/s and more in the demonstrations) clears.
     """
     n = len(theta)
     if n < 2:
         return np.zeros(n)
-    th = median_filter(fill_gaps(theta), size=5, mode="nearest")
+    th = median_filter(fill_gaps(theta), size=9, mode="nearest")
     idx = np.arange(n)
     lo, hi = np.maximum(idx - half_window, 0), np.minimum(idx + half_window, n - 1)
     return np.abs(th[hi] - th[lo]) * fps / (hi - lo)
@@ -148,7 +149,13 @@ def robot_object_gap(
     if obj.shape == "cylinder":
         gap = point_polygon_gap(ox, oy, robot) - obj.size_m[0] / 2
     else:
-        theta = fill_gaps(obj.theta) if np.isfinite(obj.theta).any() else np.zeros_like(ox)
+        # Median-filtered: a contour's orientation flickers for a frame or two (see
+        # angular_speed), and at a corner a few hundredths of a radian is a millimetre.
+        theta = (
+            median_filter(fill_gaps(obj.theta), size=5, mode="nearest")
+            if np.isfinite(obj.theta).any()
+            else np.zeros_like(ox)
+        )
         gap = polygon_gap(robot, footprint_vertices(obj, ox, oy, theta))
     return np.where(obj.valid, gap, np.nan)
 
@@ -244,14 +251,16 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
                 rx[:, j], ry[:, j], rth[:, j], obj, settings.robot_size_m
             )
 
-    on_at = settings.contact_distance_m
+    # Hysteresis at the camera's resolution (~1.3 mm a pixel in the simulator's footage):
+    # contact begins within about a pixel and ends only past two.
+    on_at, off_at = settings.contact_distance_m, settings.contact_release_m
     contact = np.zeros_like(gap, dtype=bool)
     near = np.zeros_like(gap, dtype=bool)
     near_m = 0.04  # the approach zone: pre-contact points sit ~2.5 cm off the surface
     for j in range(n_r):
         for k in range(n_o):
             g = gap[:, j, k]
-            contact[:, j, k] = debounce(hysteresis(g, on_at, 2 * on_at), min_frames)
+            contact[:, j, k] = debounce(hysteresis(g, on_at, off_at), min_frames)
             near[:, j, k] = debounce(hysteresis(g, near_m, near_m + 0.01), min_frames)
 
     robot_near = np.zeros((t, n_r, n_r), dtype=bool)
@@ -268,7 +277,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
             oa, ob = tracks.objects[objects[a]], tracks.objects[objects[b]]
             reach = (max(oa.size_m) + max(ob.size_m)) / 2
             d = np.hypot(*(oxy[:, a] - oxy[:, b]).T) - reach
-            m = debounce(hysteresis(d, on_at, 2 * on_at), min_frames) & ovis[:, a] & ovis[:, b]
+            m = debounce(hysteresis(d, on_at, off_at), min_frames) & ovis[:, a] & ovis[:, b]
             object_contact[:, a, b] = object_contact[:, b, a] = m
 
     in_zone = np.zeros((t, n_o, len(zones)), dtype=bool)

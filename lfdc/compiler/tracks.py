@@ -73,7 +73,8 @@ class ObjectTrack:
     cylinders. ``size_m``: objects (long side, short side) of the footprint (side of a box
     or triangle, diameter of a cylinder); zones (extent along theta, extent across), theta
     in [-pi/4, pi/4), so an axis-aligned zone reads (x extent, y extent). A zone's size is
-    that of its pale fill, inside its painted border. ``partial``: seen only in part
+    its pale fill's plus the profile's ``zones.border_m`` (a painted outline) each side.
+    ``partial``: seen only in part
     (a hand or a robot covers it); its position then leans on the motion filter. Zones are
     static: one position, repeated in every frame, all valid.
     """

@@ -26,7 +26,12 @@ class CompileSettings(StrictModel):
 
     lfdc_version: str = "0.1.0"
     robot_size_m: float = Field(default=0.04, gt=0, description="side of a robot's square body")
-    contact_distance_m: float = Field(default=0.001, ge=0)
+    contact_distance_m: float = Field(
+        default=0.0015, ge=0, description="a gap below this starts a contact (about a pixel)"
+    )
+    contact_release_m: float = Field(
+        default=0.003, ge=0, description="a contact ends when the gap grows past this"
+    )
     proximity_distance_m: float = Field(default=0.08, gt=0)
     motion_speed_mps: float = Field(default=0.01, gt=0)
     min_event_frames: int = Field(default=4, ge=1)

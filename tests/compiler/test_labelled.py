@@ -26,11 +26,11 @@ def test_perfect_tracks_see_the_simulators_contacts() -> None:
             if {ev.a, ev.b} == {f"robot:{robot.id}", box.id}:
                 physics[ev.frame :] = ev.event == "begin"
         seen = sig.contact[:, j, 0]
-        if physics.any():  # the pushers: contact where the engine has it, give or take bounces
-            assert seen.any() and (seen == physics).mean() > 0.9
-            # Where they differ the engine bounced at a gap inside the hysteresis band.
+        if physics.any():  # the pushers: in contact wherever the engine has them touching,
+            assert seen[physics].mean() > 0.95
+            # and beyond that only where the engine bounced inside the hysteresis band.
             bounce = seen & ~physics
-            assert np.median(sig.gap[bounce, j, 0]) < 2 * CompileSettings().contact_distance_m
+            assert np.median(sig.gap[bounce, j, 0]) < CompileSettings().contact_release_m
         else:
             assert not seen.any()
     kinds = {kp.type for kp in find_keypoints(sig)}

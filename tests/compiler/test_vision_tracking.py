@@ -103,11 +103,14 @@ def test_objects_and_zones_classified_and_located(
     assert track.valid.mean() >= 0.99
 
 
-def test_zone_is_static_and_sized(clean) -> None:
-    tracks, _ = clean
+@pytest.mark.parametrize("footage", ["clean", "heavy"])
+def test_zone_is_static_and_sized_to_its_outline(footage: str, request) -> None:
+    # Measured to the outer edge of the painted outline, which blur and uneven light do
+    # not move (the edge between outline and pale fill they do).
+    tracks, _ = request.getfixturevalue(footage)
     (zone,) = tracks.zones
     assert np.all(zone.x == zone.x[0]) and zone.valid.all()
-    assert zone.size_m[0] == pytest.approx(0.12, abs=0.01)
+    assert zone.size_m == pytest.approx((0.12, 0.12), abs=0.004)
 
 
 def test_pushed_box_heading_follows_truth(clean) -> None:

@@ -22,6 +22,8 @@ zones:
   val: [60, 255]
   min_side_m: 0.06
   min_fill: 0.45
+  border_m: 0.004  # the simulator paints each zone's outline 4 mm wide at full colour
+  outline_sat_min: 90  # outline S ~140..180 (115..155 blurred and dimmed), its halo < 85
 # Objects that play a role, e.g. {colour: magenta, shape: cylinder, kind: intruder}
 special: []
 min_side_m: 0.012

@@ -8,7 +8,7 @@ R-CNN): anything that turns a frame and the pixel -> table map into
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal, Protocol
 
 import cv2
@@ -86,6 +86,7 @@ class ColourShapeDetector:
         self.table = table
         self.downscale = int(downscale)
         self._kernel = np.ones((3, 3), np.uint8)
+        self._zone_kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
         self._template_shape: dict[str, str] = {}
         for name, shape in table.shapes.items():
             self._template_shape.setdefault(shape.template, name)
@@ -159,9 +160,42 @@ class ColourShapeDetector:
         if with_zones:
             zr = self.table.zones
             for colour, rng in self.table.colours.items():
-                zone = _mask(hsv, rng.hue, zr.sat, zr.val)
-                out.extend(self._from_mask(zone, colour, "zone", pixel_to_table, (0, 0)))
+                # The opening cuts off the blur halo outside a zone's painted outline, which
+                # reads as pale paint too and leaks in wherever noise breaks the outline.
+                zone = cv2.morphologyEx(
+                    _mask(hsv, rng.hue, zr.sat, zr.val), cv2.MORPH_OPEN, self._zone_kernel
+                )
+                for d in self._from_mask(zone, colour, "zone", pixel_to_table, (0, 0)):
+                    out.append(self._outlined(d, hsv, rng, pixel_to_table))
         return _dedupe(out)
+
+    def _outlined(
+        self, d: ObjectDetection, hsv: np.ndarray, rng: HsvRange, h: np.ndarray
+    ) -> ObjectDetection:
+        """The zone ``d`` sized to the outer edge of its painted outline, when one is seen,
+        else to its pale fill plus the profile's ``border_m`` each side."""
+        zr = self.table.zones
+        pale = (d.size_m[0] + 2 * zr.border_m, d.size_m[1] + 2 * zr.border_m)
+        fallback = replace(d, size_m=pale)
+        if zr.outline_sat_min is None:
+            return fallback
+        ds, mpp = self.downscale, self._mpp
+        reach = int((max(d.size_m) / 2 + 2 * zr.border_m + 0.004) / (ds * mpp)) + 2
+        cx, cy = (round((c + 0.5) / ds - 0.5) for c in d.centre_px)
+        x0, y0 = max(cx - reach, 0), max(cy - reach, 0)
+        sub = hsv[y0 : cy + reach + 1, x0 : cx + reach + 1]
+        # Every outline pixel, not a contour: noise breaks a thin outline here and there.
+        ring = np.argwhere(_mask(sub, rng.hue, (zr.outline_sat_min, 255), zr.val) > 0)
+        if len(ring) < 8:
+            return fallback
+        px = (ring[:, ::-1].astype(np.float64) + (x0, y0) + 0.5) * ds - 0.5
+        (_, _), (rw, rh), _ = cv2.minAreaRect(apply_homography(h, px).astype(np.float32))
+        # Outermost pixel centres lie half a pixel inside the edge, and the anti-aliased edge
+        # pixel reads as outline: the two cancel.
+        outer = (max(rw, rh), min(rw, rh))
+        if not all(abs(o - p) <= 2 * zr.border_m + 0.006 for o, p in zip(outer, pale, strict=True)):
+            return fallback  # not this zone's outline alone (an object of its colour on it)
+        return replace(d, size_m=(float(outer[0]), float(outer[1])))
 
     def _from_mask(
         self, mask: np.ndarray, colour: str, kind: Kind, h: np.ndarray, offset: tuple[int, int]
@@ -207,6 +241,8 @@ class ColourShapeDetector:
                 # rectangle keeps the zone's true extent where moments would shift.
                 cx, cy = float(rcx), float(rcy)
             shape, fill, theta, sym = self._classify(tab, area, (rw, rh), rang, (cx, cy))
+            if kind == "zone" and shape == "unknown":
+                continue  # a painted zone is a plain shape; a piece of the table's frame is not
             if kind == "object":
                 inset = pad / 2 - self.table.edge_dilation_px * self._mpp
                 side_long, side_short = _sides_from_area(
@@ -276,8 +312,10 @@ class ColourShapeDetector:
         if "rectangle" in self._template_shape:
             fills["rectangle"] = area / max(rw * rh, 1e-12)
         if "circle" in self._template_shape:
-            _, r = cv2.minEnclosingCircle(tab)
-            fills["circle"] = area / max(math.pi * r * r, 1e-12)
+            # Not the enclosing circle: a stub of a same-coloured line (the painted outline
+            # of the zone an object rests on) would inflate it and make a cylinder a box.
+            r = float(np.percentile(np.hypot(*(tab.reshape(-1, 2) - centre).T), 90))
+            fills["circle"] = min(area / max(math.pi * r * r, 1e-12), 1.0)
         tri = None
         if "triangle" in self._template_shape:
             try:

@@ -153,7 +153,7 @@ def track_video(
             f"{video_path}: no robot markers (ids {ids}, {profile.aruco.dictionary}) tracked in {n} frames"
         )
     object_tracks = objects.finish(n, table)
-    zone_tracks = zones.finish(n, len(object_tracks), zone_frames, border_m=table.zones.border_m)
+    zone_tracks = zones.finish(n, len(object_tracks), zone_frames)
     return Tracks(
         source=str(video_path),
         fps=fps,

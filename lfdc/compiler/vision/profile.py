@@ -69,9 +69,14 @@ class ZoneRule(StrictModel):
     # Mask pixels / contour area; a pale blur ring around an object fills far less.
     min_fill: float = Field(0.45, gt=0.0, le=1.0)
     # Width of a border painted at full colour around the pale fill (added to each side
-    # of the measured size; the border itself is not thresholded, so that an object of
-    # the zone's colour touching it does not merge into the zone).
+    # of the pale fill's size; the border is not thresholded with the fill, so that an
+    # object of the zone's colour touching it does not merge into the zone).
     border_m: float = Field(0.0, ge=0.0)
+    # Saturation from which that border is told from its blur halo. When set, a zone's
+    # size is measured to the border's outer edge, found around the pale fill (blur and
+    # uneven light move the pale/border boundary, never the outer edge); ``border_m``
+    # then only serves when no border is found.
+    outline_sat_min: int | None = Field(None, ge=0, le=255)
 
 
 class SpecialKind(StrictModel):

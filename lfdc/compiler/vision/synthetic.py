@@ -23,6 +23,7 @@ from lfdc.dsl.vocab import PALETTE_BGR
 TABLE_BGR = (150, 152, 155)
 FLOOR_BGR = (50, 50, 50)
 SKIN_BGR = (120, 150, 205)
+ZONE_OUTLINE_M = 0.004  # as lfdc.runtime.camera paints goal zones
 
 
 @dataclass(frozen=True)
@@ -162,9 +163,12 @@ class Renderer:
         img = self.base.copy()
         for o in sorted(sc.objects, key=lambda o: not o.zone):
             colour = PALETTE_BGR[o.colour]
-            if o.zone:
+            size = o.size_m
+            if o.zone:  # painted as the simulator paints them: a full-colour outline, pale inside
+                self._draw_shape(img, o.shape, size, o.x[i], o.y[i], o.theta[i], colour)
                 colour = tuple(int(0.5 * c + 0.5 * 255) for c in colour)
-            self._draw_shape(img, o.shape, o.size_m, o.x[i], o.y[i], o.theta[i], colour)
+                size -= 2 * ZONE_OUTLINE_M
+            self._draw_shape(img, o.shape, size, o.x[i], o.y[i], o.theta[i], colour)
         s = self.profile.robots.size_m
         for rid, poses in sc.robots.items():
             if i in sc.hidden.get(rid, ()):

@@ -32,7 +32,6 @@ class ZoneAccumulator:
         first_id: int,
         frames_searched: int,
         min_fraction: float = 0.3,
-        border_m: float = 0.0,
     ) -> list[ObjectTrack]:
         """Zones seen in at least ``min_fraction`` of the frames searched, at their unhidden median pose."""
         out = []
@@ -54,7 +53,7 @@ class ZoneAccumulator:
                 k = 2 * math.pi / sym
                 theta = float(np.angle(np.mean(np.exp(1j * k * thetas))) / k)
             shape = Counter(d.shape for d in good).most_common(1)[0][0]
-            size = tuple(np.median(np.array([d.size_m for d in good]), axis=0) + 2 * border_m)
+            size = tuple(np.median(np.array([d.size_m for d in good]), axis=0))
             if math.isfinite(theta) and abs(theta) > math.pi / 4:
                 # Zones are painted square to the table: report theta in [-pi/4, pi/4) and
                 # size_m as (extent along theta, across it), i.e. (x extent, y extent).

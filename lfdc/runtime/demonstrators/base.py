@@ -24,6 +24,7 @@ Tick = tuple[tuple[float, float], str | None, str | None]  # wheels, skill, targ
 Program = Iterator[Tick]
 IDLE: tuple[float, float] = (0.0, 0.0)
 STUCK_S = 2.0  # an approach that makes no progress for this long is given up
+ROBOT_HALF_M = 0.02  # half the side of the simulator's robots
 
 
 class Demonstrator:
@@ -124,8 +125,9 @@ class Demonstrator:
         give_up_stuck: bool = False,
     ) -> Program:
         """Drive to a (moving) point, going around ``avoid`` and every other object (and,
-        with ``avoid_robots``, round the other robots). With ``give_up_stuck``, stop when
-        blocked for :data:`STUCK_S`, as a person stops pushing against what is in the way."""
+        with ``avoid_robots``, round the other robots). Blocked for :data:`STUCK_S`, it
+        stops with ``give_up_stuck`` (as a person stops pushing against what is in the way)
+        and otherwise presses on, labelled idle: the robot is seen standing."""
         yield from self.wait(self.teleop.reaction_delay_s(), None, None)
         # Half the time the operator stops a little late and comes back: a small overshoot.
         late = overshoot and self.rng.random() < 0.5
@@ -135,7 +137,8 @@ class Demonstrator:
         for _ in range(round(timeout_s / self.tick_s)):
             p = self.pose(i)
             recent.append(p)
-            if give_up_stuck and len(recent) == recent.maxlen and _still(recent[0], p):
+            stuck = len(recent) == recent.maxlen and _still(recent[0], p)
+            if stuck and give_up_stuck:
                 break
             g = goal()
             dist = float(np.hypot(*(g - p[:2])))
@@ -150,7 +153,9 @@ class Demonstrator:
             elif dist < tol:
                 break
             aim = self.around_obstacles(p, g, avoid, robot=i if avoid_robots else None)
-            yield self.teleop.goto(i, p, aim, speed, tol_m=0.0), "approach", target
+            # Still pressing on, but what a viewer sees is a robot that has stopped.
+            label = (None, None) if stuck else ("approach", target)
+            yield self.teleop.goto(i, p, aim, speed, tol_m=0.0), *label
         if face is not None:
             for _ in range(round(3.0 / self.tick_s)):
                 p = self.pose(i)
@@ -234,7 +239,7 @@ class Demonstrator:
             d = unit(goal() - c[:2])
             n = np.array([-d[1], d[0]])
             reach = support(spec.shape, spec.size_m, c, -d)
-            return c[:2] - d * (reach + 0.02 + extra) + n * lateral_m
+            return c[:2] - d * (reach + ROBOT_HALF_M + extra) + n * lateral_m
 
         elapsed = 0.0
         while elapsed < timeout_s and not done():
@@ -251,8 +256,11 @@ class Demonstrator:
                     return
                 elapsed += self.tick_s
                 yield w, s, oid
+            recent: deque[np.ndarray] = deque(maxlen=round(STUCK_S / self.tick_s))
             for _ in range(round(4.0 / self.tick_s)):  # move to contact
-                if self.touching(i, oid) or done():
+                recent.append(self.pose(i))
+                blocked = len(recent) == recent.maxlen and _still(recent[0], recent[-1])
+                if self.touching(i, oid) or done() or blocked:
                     break
                 elapsed += self.tick_s
                 yield (
@@ -286,9 +294,11 @@ class Demonstrator:
                     lost = 0
                 elapsed += self.tick_s
                 aim = contact_point(-0.03)
+                # Pushing is touching: fallen a few millimetres back, the robot is closing in.
+                skill = "transport" if behind - ROBOT_HALF_M < 0.004 else "move_to_contact"
                 yield (
                     self.teleop.goto(i, p, aim, speed, feedforward_mps=0.02, tol_m=0.0),
-                    "transport",
+                    skill,
                     oid,
                 )
 
