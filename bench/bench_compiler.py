@@ -1,12 +1,12 @@
 """The compiler against ground truth: keypoint F1 and segment-label accuracy.
 
 Records demos of all five tasks with seeds never used in development or classifier
-training (from 9100 up; a demonstration whose task failed is skipped and listed), compiles
+training (from 9200 up; a demonstration whose task failed is skipped and listed), compiles
 each with ``compile_video`` (pixels only), and scores it against the demo's
 ``.truth.json``. Run twice: with the generator's default camera effects and with the
 effects turned up. Writes ``bench/results/compiler.json``.
 
-    python bench/bench_compiler.py [--per-task 4] [--first-seed 9100]
+    python bench/bench_compiler.py [--per-task 4] [--first-seed 9200]
     python bench/bench_compiler.py --videos demos/*.mp4 [--classifier DIR]   # quick scoring
 
 Keypoints: every kind the compiler emits (object-robot contact, object-object contact and
@@ -47,9 +47,8 @@ from lfdc.runtime.scene import EffectsSpec
 
 RESULTS = Path(__file__).resolve().parent / "results" / "compiler.json"
 TOLERANCE_FRAMES = 3
-FIRST_SEED = 9100
+FIRST_SEED = 9200
 KEYPOINT_TYPES = ("object_robot", "object_object", "robot_robot", "behaviour_trigger")
-HEAVY = {"noise_sigma": 8.0, "blur_sigma_px": 1.2, "lighting_gradient": 0.4, "tilt_px": 4.0}
 
 
 Ref = tuple[int, str, str, frozenset[str]]  # frame, type, event, participants (truth names)
@@ -204,7 +203,7 @@ class Tally:
         }
 
 
-def run(per_task: int, effects: dict | None, tmp: Path, first_seed: int) -> dict:
+def run(per_task: int, heavy: bool, tmp: Path, first_seed: int) -> dict:
     tally = Tally()
     per_demo: list[dict] = []
     skipped: list[dict] = []
@@ -212,9 +211,10 @@ def run(per_task: int, effects: dict | None, tmp: Path, first_seed: int) -> dict
         done, seed = 0, first_seed - 1
         while done < per_task:
             seed += 1
-            video = tmp / f"{task}_{seed}{'_heavy' if effects else ''}.mp4"
-            spec = EffectsSpec(seed=seed, **effects) if effects else None
-            record_demo(task, seed, None, video, effects=spec)
+            video = tmp / f"{task}_{seed}{'_heavy' if heavy else ''}.mp4"
+            record_demo(
+                task, seed, None, video, effects=EffectsSpec.strong(seed) if heavy else None
+            )
             truth = DemoGroundTruth.load(truth_path_for(video))
             if not truth.success:  # a demonstration that failed demonstrates nothing
                 skipped.append({"task": task, "seed": seed})
@@ -301,9 +301,9 @@ def main() -> None:
         "first_seed": args.first_seed,
     }
     with tempfile.TemporaryDirectory() as tmp:
-        for name, effects in (("default_effects", None), ("heavy_effects", HEAVY)):
+        for name, heavy in (("default_effects", False), ("heavy_effects", True)):
             print(name)
-            results[name] = r = run(args.per_task, effects, Path(tmp), args.first_seed)
+            results[name] = r = run(args.per_task, heavy, Path(tmp), args.first_seed)
             print(
                 f"{name}: contact keypoint F1 {r['keypoint_f1']} (all types {r['keypoint_f1_all_types']}), "
                 f"segment labels {r['segment_label_accuracy']}, frames {r['frame_label_accuracy']}"

@@ -82,8 +82,19 @@ def train_classifier(
             "--record-per-task", help="first record this many demos of each task into --demos"
         ),
     ] = 0,
+    record_strong_per_task: Annotated[
+        int,
+        typer.Option(
+            "--record-strong-per-task",
+            help="and this many more through a poor camera (EffectsSpec.strong), so the tree "
+            "learns segments as noise, blur and uneven light show them",
+        ),
+    ] = 0,
     seed: Annotated[
-        int, typer.Option(help="seed of the tree; recorded demos use seeds seed*1000+1000+i")
+        int,
+        typer.Option(
+            help="seed of the tree; recorded demos use seeds seed*1000+1000+i (poor camera: +500)"
+        ),
     ] = 0,
     version: Annotated[int, typer.Option(help="version to store it as")] = 2,
     output: Annotated[
@@ -98,14 +109,20 @@ def train_classifier(
     from lfdc.compiler.labelled import label_demo, label_sequences, training_matrix
     from lfdc.errors import LfdcError
 
-    if record_per_task:
+    if record_per_task or record_strong_per_task:
         from lfdc.runtime.demonstrators import DEMONSTRATORS, record_demo
+        from lfdc.runtime.scene import EffectsSpec
 
-        jobs = [(t, 1000 + 1000 * seed + i) for t in DEMONSTRATORS for i in range(record_per_task)]
-        for task, demo_seed in track(jobs, description="recording demos"):
-            target = demos / f"{task}_{demo_seed}.mp4"
+        base = 1000 + 1000 * seed
+        jobs = [(t, base + i, False) for t in DEMONSTRATORS for i in range(record_per_task)]
+        jobs += [
+            (t, base + 500 + i, True) for t in DEMONSTRATORS for i in range(record_strong_per_task)
+        ]
+        for task, demo_seed, strong in track(jobs, description="recording demos"):
+            target = demos / f"{task}_{demo_seed}{'_strong' if strong else ''}.mp4"
             if not target.exists():
-                record_demo(task, demo_seed, None, target)
+                fx = EffectsSpec.strong(demo_seed) if strong else None
+                record_demo(task, demo_seed, None, target, effects=fx)
     videos = sorted(p for p in demos.glob("*.mp4") if p.with_name(p.name + ".truth.json").exists())
     if not videos:
         raise LfdcError(

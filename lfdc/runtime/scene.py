@@ -90,6 +90,13 @@ class EffectsSpec(StrictModel):
     # Largest displacement (px) of an image corner by the perspective warp of a slight tilt.
     tilt_px: Annotated[float, Field(ge=0, le=30)] = 0.0
 
+    @classmethod
+    def strong(cls, seed: int) -> EffectsSpec:
+        """A poor camera: the "heavy effects" of the compiler benchmark and of training."""
+        return cls(
+            seed=seed, noise_sigma=8.0, blur_sigma_px=1.2, lighting_gradient=0.4, tilt_px=4.0
+        )
+
 
 class CameraSpec(StrictModel):
     """The overhead camera: image size, frame rate, marker dictionary and effects."""

@@ -70,3 +70,31 @@ def test_manifest_without_transitions_is_refused(tmp_path) -> None:
     model.manifest.pop("transitions")
     with pytest.raises(clf.ClassifierError, match="retrain"):
         clf.load(clf.save(model, tmp_path / "m"))
+
+
+def test_cli_trains_a_classifier_from_recorded_demos(tmp_path) -> None:
+    from typer.testing import CliRunner
+
+    from lfdc.cli import app
+    from lfdc.runtime.demonstrators import record_demo
+    from lfdc.runtime.scene import EffectsSpec
+
+    demos = tmp_path / "demos"
+    record_demo("intruder_attack", 1, None, demos / "a.mp4")
+    record_demo("intruder_attack", 2, None, demos / "b.mp4", effects=EffectsSpec.strong(2))
+    out = tmp_path / "clf"
+    res = CliRunner().invoke(
+        app, ["classifier", "train", "--demos", str(demos), "-o", str(out), "--version", "9"]
+    )
+    assert res.exit_code == 0, res.output
+    model = clf.load(out)
+    assert model.id == "segment_skills@9" and sorted(model.manifest["sources"]) == [
+        "a.mp4",
+        "b.mp4",
+    ]
+    assert "approach" in model.labels and set(model.manifest["transitions"]) == {
+        "start",
+        *model.labels,
+    }
+    res = CliRunner().invoke(app, ["classifier", "show", str(out)])
+    assert res.exit_code == 0 and "approach" in res.output

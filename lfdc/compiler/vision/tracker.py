@@ -233,9 +233,12 @@ class ObjectTracker:
 
     def _apply(self, t: _Track, frame: int, d: ObjectDetection, new: bool = False) -> bool:
         typical = t.typical_area()
-        is_partial = d.shape == "unknown" or (
-            typical > 0 and d.area_m2 < self.spec.partial_area_ratio * typical
-        )
+        shrunk = typical > 0 and d.area_m2 < self.spec.partial_area_ratio * typical
+        # No template fits but nothing is missing: something of its colour joined the
+        # outline (the painted border of the zone it is pushed into). The centre stands;
+        # the outline, so shape and size, is not its own.
+        merged = d.shape == "unknown" and typical > 0 and not shrunk
+        is_partial = shrunk or (d.shape == "unknown" and not merged)
         if not new:
             t.kf.update(d.x, d.y, _SIGMA_PARTIAL_M if is_partial else _SIGMA_FULL_M)
             t.hits += 1
@@ -248,10 +251,13 @@ class ObjectTracker:
         elif d.symmetry_rad == 0 and math.isfinite(theta) and math.isfinite(t.theta):
             theta = unwrap_to(theta, t.theta, 2 * math.pi)
         if not is_partial:
-            t.areas.append(d.area_m2)
-            t.shapes[d.shape] += 1
-            t.sizes.append(d.size_m)
-            t.symmetry = d.symmetry_rad
+            if not merged:
+                t.areas.append(d.area_m2)
+                t.shapes[d.shape] += 1
+                t.sizes.append(d.size_m)
+                t.symmetry = d.symmetry_rad
+            else:
+                theta = t.theta
             if math.isfinite(theta):
                 t.theta = theta
                 if math.isfinite(d.heading):

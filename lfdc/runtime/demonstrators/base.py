@@ -193,7 +193,7 @@ class Demonstrator:
         """Back off the object (when still at it), then move away from it."""
         c, p = self.obj(oid), self.pose(i)[:2]
         reach = support(self.specs[oid].shape, self.specs[oid].size_m, c, unit(p - c[:2]))
-        if float(np.hypot(*(p - c[:2]))) - reach < 0.03:  # robot half-width plus a centimetre
+        if float(np.hypot(*(p - c[:2]))) - reach < ROBOT_HALF_M + 0.01:  # touching, give or take
             for _ in range(max(1, round(back_m / 0.05 / self.tick_s))):
                 yield self.teleop.straight(-0.05), "detach", oid
         c = self.obj(oid)[:2]
