@@ -48,6 +48,10 @@ class VisionError(LfdcError):
     """Pixels do not show what the compiler needs (markers, table corners)."""
 
 
+class CompileError(LfdcError):
+    """The video was tracked, but it shows no task the compiler can write down."""
+
+
 class PlanError(LfdcError):
     """A goal cannot be planned (infeasible formation, no free contact point)."""
 

@@ -24,7 +24,7 @@ from lfdc.compiler.tracks import Tracks
 from lfdc.dsl.graph import TaskGraph
 from lfdc.dsl.header import CompileSettings, SourceDemo
 from lfdc.dsl.taskfile import save_task, semantic_diagnostics
-from lfdc.errors import TaskFileError
+from lfdc.errors import CompileError, TaskFileError
 from lfdc.skills_lib.registry import SkillRegistry, default_registry
 
 Progress = Callable[[int, int], None]
@@ -82,6 +82,12 @@ def compile_tracks(
     ]
     segments = merge_labelled(labelled, sig)
     inferred = infer_task(tracks, sig, keypoints, segments, reg)
+    if not inferred.segments:
+        seen = ", ".join(f"{o.colour} {o.shape}" for o in tracks.objects) or "no objects"
+        raise CompileError(
+            f"{video}: the robots' movements make no task (no segment about any "
+            f"tracked object; tracked: {seen}); check the object table's colours and shapes"
+        )
     source = SourceDemo(
         video=Path(video).name,
         sha256=file_sha256(video),

@@ -126,6 +126,17 @@ def _corner_hidden(path: Path) -> None:
     write_video(path, iter(frames), 30)
 
 
+def _nothing_to_act_on(path: Path) -> None:
+    import dataclasses
+
+    from lfdc.compiler.vision import default_profile
+    from lfdc.compiler.vision.synthetic import Renderer, demo_scene, write_video
+
+    scene = dataclasses.replace(demo_scene(n_frames=60, n_robots=2), objects=[])
+    renderer = Renderer(scene, default_profile())
+    write_video(path, (renderer.frame(i) for i in range(60)), 30)
+
+
 def _truncated(path: Path) -> None:
     video = record_demo("intruder_attack", 3, None, path.with_name("full.mp4"))
     data = video.read_bytes()
@@ -136,8 +147,13 @@ def _truncated(path: Path) -> None:
 
 @pytest.mark.parametrize(
     ("make", "says"),
-    [(_no_markers, "no ArUco markers"), (_corner_hidden, "table corner markers"), (_truncated, "")],
-    ids=["no_markers", "corners_never_seen", "truncated"],
+    [
+        (_no_markers, "no ArUco markers"),
+        (_corner_hidden, "table corner markers"),
+        (_nothing_to_act_on, "make no task"),
+        (_truncated, ""),
+    ],
+    ids=["no_markers", "corners_never_seen", "no_objects", "truncated"],
 )
 def test_bad_video_cli_exit_1_and_no_file(tmp_path: Path, make, says: str) -> None:
     video = tmp_path / "bad.mp4"

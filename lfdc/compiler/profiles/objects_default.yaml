@@ -16,7 +16,7 @@ colours:
 shapes:
   box: {template: rectangle, min_fill: 0.8}
   cylinder: {template: circle, min_fill: 0.8}
-  triangle: {template: triangle, min_fill: 0.8}
+  triangle: {template: triangle, min_fill: 0.7}  # small ones lose their corners to blur (0.77)
 zones:
   sat: [40, 125]
   val: [60, 255]
