@@ -86,7 +86,6 @@ class ColourShapeDetector:
         self.table = table
         self.downscale = int(downscale)
         self._kernel = np.ones((3, 3), np.uint8)
-        self._zone_kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
         self._template_shape: dict[str, str] = {}
         for name, shape in table.shapes.items():
             self._template_shape.setdefault(shape.template, name)
@@ -163,7 +162,7 @@ class ColourShapeDetector:
                 # The opening cuts off the blur halo outside a zone's painted outline, which
                 # reads as pale paint too and leaks in wherever noise breaks the outline.
                 zone = cv2.morphologyEx(
-                    _mask(hsv, rng.hue, zr.sat, zr.val), cv2.MORPH_OPEN, self._zone_kernel
+                    _mask(hsv, rng.hue, zr.sat, zr.val), cv2.MORPH_OPEN, self._kernel
                 )
                 for d in self._from_mask(zone, colour, "zone", pixel_to_table, (0, 0)):
                     out.append(self._outlined(d, hsv, rng, pixel_to_table))
@@ -314,7 +313,9 @@ class ColourShapeDetector:
         if "circle" in self._template_shape:
             # Not the enclosing circle: a stub of a same-coloured line (the painted outline
             # of the zone an object rests on) would inflate it and make a cylinder a box.
-            r = float(np.percentile(np.hypot(*(tab.reshape(-1, 2) - centre).T), 90))
+            dist = np.hypot(*(tab.reshape(-1, 2) - centre).T)
+            k = (9 * (len(dist) - 1)) // 10  # the 90th percentile, without np.percentile's cost
+            r = float(np.partition(dist, k)[k])
             fills["circle"] = min(area / max(math.pi * r * r, 1e-12), 1.0)
         tri = None
         if "triangle" in self._template_shape:
