@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lfdc.compiler.tracks import Tracks
+from lfdc.compiler.tracks import ObjectTrack, Tracks
 from lfdc.compiler.vision import ObjectDetection, default_profile, track_video
 from lfdc.compiler.vision.profile import SpecialKind
 from lfdc.compiler.vision.synthetic import (
@@ -220,3 +220,25 @@ def test_robot_over_a_box_corner(tmp_path: Path) -> None:
     assert track.valid.all() and track.partial.any()
     assert np.max(np.hypot(track.x - 0.4, track.y - 0.3)) < 0.003
     assert tracks.robot(1).valid.mean() >= 0.99
+
+
+def _zone(colour: str, x: float, y: float, side: float) -> ObjectTrack:
+    n = 3
+    return ObjectTrack(
+        0, "zone", colour, "box", (side, side), math.pi / 2,
+        np.full(n, x), np.full(n, y), np.zeros(n), np.ones(n, bool), np.zeros(n, bool), np.ones(n, bool),
+    )  # fmt: skip
+
+
+def test_shape_and_size_ignore_sightings_merged_with_their_zones_outline() -> None:
+    from lfdc.compiler.vision.filters import ConstantVelocityKalman
+    from lfdc.compiler.vision.tracker import _shape_and_size, _Track
+
+    t = _Track(0, "yellow", ConstantVelocityKalman(0.3, 0.3, dt=1 / 30), 0)
+    t.sightings += [(0.30, 0.30, "cylinder", (0.050, 0.050))] * 10  # out in the open
+    # Pushed onto its zone's border (zone 0.5..0.64 x): read larger and squarer, 30 times.
+    t.sightings += [(0.50, 0.30, "box", (0.056, 0.053))] * 30
+    yellow_zone, blue_zone = _zone("yellow", 0.57, 0.30, 0.14), _zone("blue", 0.57, 0.30, 0.14)
+    assert _shape_and_size(t, (yellow_zone,)) == ("cylinder", (0.05, 0.05))
+    assert _shape_and_size(t, (blue_zone,)) == ("box", (0.056, 0.053))  # other colour: all count
+    assert _shape_and_size(t, ()) == ("box", (0.056, 0.053))

@@ -240,8 +240,10 @@ class ColourShapeDetector:
                 # rectangle keeps the zone's true extent where moments would shift.
                 cx, cy = float(rcx), float(rcy)
             shape, fill, theta, sym = self._classify(tab, area, (rw, rh), rang, (cx, cy))
-            if kind == "zone" and shape == "unknown":
-                continue  # a painted zone is a plain shape; a piece of the table's frame is not
+            if kind == "zone" and fill < 0.5:
+                # A piece of the table's frame (fill ~0.2), not a painted zone: a zone stays
+                # a plain shape even with objects and robots notching it.
+                continue
             if kind == "object":
                 inset = pad / 2 - self.table.edge_dilation_px * self._mpp
                 side_long, side_short = _sides_from_area(

@@ -11,6 +11,7 @@ area searched). Objects are found on a half-resolution HSV image.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -152,8 +153,9 @@ def track_video(
         raise VisionError(
             f"{video_path}: no robot markers (ids {ids}, {profile.aruco.dictionary}) tracked in {n} frames"
         )
-    object_tracks = objects.finish(n, table)
-    zone_tracks = zones.finish(n, len(object_tracks), zone_frames)
+    zone_tracks = zones.finish(n, 0, zone_frames)
+    object_tracks = objects.finish(n, table, tuple(zone_tracks))
+    zone_tracks = [replace(z, track_id=len(object_tracks) + k) for k, z in enumerate(zone_tracks)]
     return Tracks(
         source=str(video_path),
         fps=fps,

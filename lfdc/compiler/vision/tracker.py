@@ -31,6 +31,7 @@ from lfdc.compiler.vision.profile import ObjectProfile, TrackingSpec
 # Measurement noise of a fully visible object centre, and of a partly hidden one.
 _SIGMA_FULL_M = 0.001
 _SIGMA_PARTIAL_M = 0.01
+MIN_CLEAR_SIGHTINGS = 5  # fewer clear of every outline: judge from all
 _BIG = 1e6
 
 
@@ -163,8 +164,8 @@ class _Track:
     hits: int = 1
     missed: int = 0
     areas: list[float] = field(default_factory=list)
-    shapes: Counter[str] = field(default_factory=Counter)
-    sizes: list[tuple[float, float]] = field(default_factory=list)
+    # Clean sightings: (x, y, shape, size) of every fully visible detection.
+    sightings: list[tuple[float, float, str, tuple[float, float]]] = field(default_factory=list)
     symmetry: float = 0.0
     theta: float = math.nan
     rows: dict[int, tuple[float, float, float, bool]] = field(default_factory=dict)
@@ -253,8 +254,7 @@ class ObjectTracker:
         if not is_partial:
             if not merged:
                 t.areas.append(d.area_m2)
-                t.shapes[d.shape] += 1
-                t.sizes.append(d.size_m)
+                t.sightings.append((d.x, d.y, d.shape, d.size_m))
                 t.symmetry = d.symmetry_rad
             else:
                 theta = t.theta
@@ -268,8 +268,11 @@ class ObjectTracker:
             t.rows[frame] = (float(px), float(py), t.theta, True)
         return is_partial
 
-    def finish(self, n: int, table: ObjectProfile) -> list[ObjectTrack]:
-        """Per-object tracks: rejoined across long hides, short dropouts bridged."""
+    def finish(
+        self, n: int, table: ObjectProfile, zones: tuple[ObjectTrack, ...] = ()
+    ) -> list[ObjectTrack]:
+        """Per-object tracks: rejoined across long hides, short dropouts bridged; shape and
+        size judged from sightings clear of the ``zones``' outlines of the object's colour."""
         tracks = sorted(
             (
                 t
@@ -295,7 +298,7 @@ class ObjectTracker:
                 redo[k:] |= part[:-k]
             redo &= obs | part
             x[redo], y[redo], th[redo] = np.nan, np.nan, np.nan
-            shape = t.shapes.most_common(1)[0][0] if t.shapes else "unknown"
+            shape, size = _shape_and_size(t, zones)
             symmetry = _resolve_mark(th, t)
             period = symmetry if symmetry > 0 else 2 * math.pi
             valid = bridge_gaps(
@@ -310,9 +313,6 @@ class ObjectTracker:
             keep = redo & ~valid
             x[keep], y[keep], th[keep] = kx[keep], ky[keep], kth[keep]
             valid |= redo
-            size = (
-                tuple(np.median(np.asarray(t.sizes), axis=0)) if t.sizes else (math.nan, math.nan)
-            )
             kind = _special_kind(table, t.colour, shape)
             out.append(
                 ObjectTrack(
@@ -331,6 +331,31 @@ class ObjectTracker:
                 )
             )
         return out
+
+
+def _shape_and_size(t: _Track, zones: tuple[ObjectTrack, ...]) -> tuple[str, tuple[float, float]]:
+    """Majority shape and median size over the track's clean sightings, leaving out those
+    that touch the painted outline of a zone of its colour: merged with it, the outline is
+    not the object's own (a box pushed onto its zone's border reads centimetres larger)."""
+    if not t.sightings:
+        return "unknown", (math.nan, math.nan)
+    xy = np.array([(x, y) for x, y, _, _ in t.sightings])
+    sizes = np.array([size for *_, size in t.sightings])
+    reach = sizes.max(axis=1) * 0.71 + 0.004  # half the footprint's diagonal, and a margin
+    touching = np.zeros(len(xy), dtype=bool)
+    for z in zones:
+        if z.colour != t.colour:
+            continue
+        c, s = math.cos(-float(z.theta[0])), math.sin(-float(z.theta[0]))
+        rel = xy - (float(z.x[0]), float(z.y[0]))
+        dx = np.abs(c * rel[:, 0] - s * rel[:, 1]) - z.size_m[0] / 2
+        dy = np.abs(s * rel[:, 0] + c * rel[:, 1]) - z.size_m[1] / 2
+        outside = np.hypot(np.maximum(dx, 0), np.maximum(dy, 0))
+        to_outline = np.where((dx < 0) & (dy < 0), -np.maximum(dx, dy), outside)
+        touching |= to_outline < reach
+    clear = ~touching if (~touching).sum() >= MIN_CLEAR_SIGHTINGS else np.ones(len(xy), bool)
+    shapes = Counter(shape for (_, _, shape, _), ok in zip(t.sightings, clear, strict=True) if ok)
+    return shapes.most_common(1)[0][0], tuple(float(v) for v in np.median(sizes[clear], axis=0))
 
 
 def _resolve_mark(theta: np.ndarray, t: _Track) -> float:
@@ -373,6 +398,5 @@ def _rejoin(tracks: list[_Track], gate_m: float) -> list[_Track]:
             out.append(t)
             continue
         best.rows.update(t.rows)
-        best.shapes.update(t.shapes)
-        best.sizes.extend(t.sizes)
+        best.sightings.extend(t.sightings)
     return out
