@@ -1,12 +1,12 @@
 """The compiler against ground truth: keypoint F1 and segment-label accuracy.
 
 Records demos of all five tasks with seeds never used in development or classifier
-training (from 9200 up; a demonstration whose task failed is skipped and listed), compiles
+training (from 9300 up; a demonstration whose task failed is skipped and listed), compiles
 each with ``compile_video`` (pixels only), and scores it against the demo's
 ``.truth.json``. Run twice: with the generator's default camera effects and with the
 effects turned up. Writes ``bench/results/compiler.json``.
 
-    python bench/bench_compiler.py [--per-task 4] [--first-seed 9200]
+    python bench/bench_compiler.py [--per-task 4] [--first-seed 9300]
     python bench/bench_compiler.py --videos demos/*.mp4 [--classifier DIR]   # quick scoring
 
 Keypoints: every kind the compiler emits (object-robot contact, object-object contact and
@@ -47,7 +47,7 @@ from lfdc.runtime.scene import EffectsSpec
 
 RESULTS = Path(__file__).resolve().parent / "results" / "compiler.json"
 TOLERANCE_FRAMES = 3
-FIRST_SEED = 9200
+FIRST_SEED = 9300
 KEYPOINT_TYPES = ("object_robot", "object_object", "robot_robot", "behaviour_trigger")
 
 
