@@ -19,8 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing
-import os
-import platform
 import sys
 import tempfile
 import time
@@ -29,6 +27,8 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from machine import machine_info, utc_now
 
 from lfdc.files import atomic_write_text
 
@@ -206,12 +206,8 @@ def main(argv: list[str] | None = None) -> int:
         return f"{r['family']}_{r['robots']}{gap}"
 
     result = {
-        "machine": {
-            "python": platform.python_version(),
-            "cpu_count": os.cpu_count(),
-            "platform": platform.platform(),
-        },
-        "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "machine": machine_info(),
+        "date_utc": utc_now(),
         "method": "naive SAC (SB3), hand-made rewards, centralised control of all robots",
         "steps_per_case": args.steps,
         "workers": args.workers,

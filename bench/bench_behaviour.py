@@ -21,14 +21,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from machine import machine_info, utc_now
 
 from lfdc.dsl.taskfile import load_task
 from lfdc.runtime.evaluate import SEED_DERIVATION, evaluate
@@ -119,12 +118,8 @@ def main(argv: list[str] | None = None) -> int:
         for f in failures:
             print(f"    seed {f['scene_seed']}: {f['reason']}")
     results = {
-        "machine": {
-            "python": platform.python_version(),
-            "cpu_count": os.cpu_count(),
-            "platform": platform.platform(),
-        },
-        "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "machine": machine_info(),
+        "date_utc": utc_now(),
         "seed_derivation": f"case k uses seed = --seed + 1000 k; {SEED_DERIVATION}",
         "cases": rows,
     }

@@ -13,13 +13,13 @@ Run: ``python bench/bench_executor.py``
 from __future__ import annotations
 
 import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from machine import machine_info, utc_now
 
 from lfdc.dsl.taskfile import load_task
 from lfdc.runtime.executor import Executor
@@ -68,12 +68,8 @@ def bench_case(family: str, robots: int, seeds: range) -> dict[str, object]:
 
 def main() -> None:
     results = {
-        "machine": {
-            "python": platform.python_version(),
-            "cpu_count": os.cpu_count(),
-            "platform": platform.platform(),
-        },
-        "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "machine": machine_info(),
+        "date_utc": utc_now(),
         "control_period_s": 4 / 60,
         "cases": [
             bench_case("intruder_attack", 3, range(3)),

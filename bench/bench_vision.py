@@ -40,6 +40,20 @@ from lfdc.compiler.vision.synthetic import (
 RESULTS = Path(__file__).resolve().parent / "results" / "vision.json"
 
 
+def timed_tracking(video: Path, repeats: int) -> tuple[Tracks, list[float], list[float]]:
+    """Track ``video`` ``repeats`` times: the tracks, wall-clock and CPU seconds per run."""
+    times: list[float] = []
+    cpu: list[float] = []
+    tracks = None
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        tracks = track_video(video)
+        times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    assert tracks is not None
+    return tracks, times, cpu
+
+
 def accuracy(tracks: Tracks, scene: SynthScene) -> dict[str, float]:
     """RMS errors and tracked fractions against the scene's truth."""
     pos, ang, valid = [], [], []
@@ -90,15 +104,7 @@ def run_case(
     """Render, write, then time ``repeats`` end-to-end runs (best and median)."""
     scene = demo_scene(n_frames=frames, n_robots=robots, effects=effects, tilt_px=tilt_px)
     path = write_video(tmp / f"{name}.mp4", Renderer(scene, default_profile()).frames(), scene.fps)
-    times: list[float] = []
-    cpu: list[float] = []
-    tracks = None
-    for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.process_time()
-        tracks = track_video(path)
-        times.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
-    assert tracks is not None
+    tracks, times, cpu = timed_tracking(path, repeats)
     cap = cv2.VideoCapture(str(path))
     t0 = time.perf_counter()
     n = 0
@@ -160,15 +166,7 @@ def run_sim_case(task: str, effects: dict | None, repeats: int, tmp: Path) -> di
     fx = EffectsSpec(**effects) if effects else None
     video = record_demo(task, 1, None, tmp / f"{task}.mp4", effects=fx)
     truth = DemoGroundTruth.load(truth_path_for(video))
-    times: list[float] = []
-    cpu: list[float] = []
-    tracks = None
-    for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.process_time()
-        tracks = track_video(video)
-        times.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
-    assert tracks is not None
+    tracks, times, cpu = timed_tracking(video, repeats)
     n = truth.frame_count
     out = {
         "source": "simulator",

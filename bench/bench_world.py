@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -21,6 +20,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from machine import machine_info, utc_now
 
 from lfdc.runtime.camera import OverheadCamera
 from lfdc.runtime.scene import EffectsSpec, ObjectSpec, RobotSpec, Scene
@@ -116,14 +117,9 @@ def bench_camera(frames: int) -> dict[str, float]:
 
 def main() -> None:
     results = {
-        "machine": {
-            "python": platform.python_version(),
-            "cpu_count": os.cpu_count(),
-            "platform": platform.platform(),
-            # The machine is shared: a 1-minute load above the core count slows every number.
-            "load_avg_1min_at_start": round(os.getloadavg()[0], 2),
-        },
-        "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        # The machine is shared: a 1-minute load above the core count slows every number.
+        "machine": machine_info(load_avg_1min_at_start=round(os.getloadavg()[0], 2)),
+        "date_utc": utc_now(),
         "physics_dt_s": 1 / 60,
         "physics": [
             bench_physics(2, 1, 6000),

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from lfdc.compiler.keypoints import DemoKeypoint
-from lfdc.compiler.signals import Signals, debounce, smooth
+from lfdc.compiler.signals import Signals, debounce
 
 SLOW_MPS = 0.06  # below this a moving robot is creeping (move to contact, pushing)
 
@@ -191,9 +191,8 @@ def segment_features(sig: Signals, j: int, a: int, b: int, target: int | None) -
 
 def _toward(sig: Signals, j: int, k: int, a: int, b: int) -> float:
     """Mean speed (m/s) of robot ``j`` towards object ``k``'s centre over frames ``a..b``."""
-    xy = sig.robot_xy[:, j]
-    vel = np.stack([np.gradient(smooth(xy[:, d], 3)) for d in (0, 1)], axis=-1)[a:b] * sig.fps
-    to_obj = sig.object_xy[a:b, k] - xy[a:b]
+    vel = sig.robot_velocity[a:b, j]
+    to_obj = sig.object_xy[a:b, k] - sig.robot_xy[a:b, j]
     unit = to_obj / np.maximum(np.hypot(*to_obj.T), 1e-6)[:, None]
     return float(np.mean(np.sum(vel * unit, axis=1)))
 

@@ -173,6 +173,7 @@ class Signals:
     object_index: tuple[int, ...]  # positions in tracks.objects
     robot_xy: np.ndarray  # (T, R, 2)
     robot_theta: np.ndarray  # (T, R)
+    robot_velocity: np.ndarray  # (T, R, 2) m/s, from smoothed positions
     robot_speed: np.ndarray  # (T, R) m/s
     robot_forward: np.ndarray  # (T, R) signed speed along the heading, m/s
     robot_moving: np.ndarray  # (T, R) bool
@@ -218,12 +219,14 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         else np.zeros((t, 0))
     )
     n_r, n_o = len(robots), len(objects)
+    rvel = np.zeros((t, n_r, 2))
     rspeed = np.zeros((t, n_r))
     rfwd = np.zeros((t, n_r))
     rmoving = np.zeros((t, n_r), dtype=bool)
     for j in range(n_r):
         xs, ys = smooth(rx[:, j], 3), smooth(ry[:, j], 3)
         vx, vy = np.gradient(xs) * fps, np.gradient(ys) * fps
+        rvel[:, j, 0], rvel[:, j, 1] = vx, vy
         rspeed[:, j] = np.hypot(vx, vy)
         rfwd[:, j] = vx * np.cos(rth[:, j]) + vy * np.sin(rth[:, j])
         turning = np.abs(np.gradient(smooth(rth[:, j], 3))) * fps > 0.5
@@ -294,6 +297,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         object_index=tuple(objects),
         robot_xy=np.stack([rx, ry], axis=-1),
         robot_theta=rth,
+        robot_velocity=rvel,
         robot_speed=rspeed,
         robot_forward=rfwd,
         robot_moving=rmoving,
