@@ -17,6 +17,7 @@ import math
 import cv2
 import numpy as np
 
+from lfdc.raster import fill_polygon
 from lfdc.runtime.scene import (
     CORNER_MARKER_IDS,
     CORNER_MARKER_INSET_M,
@@ -35,7 +36,6 @@ ROBOT_BODY_BGR = (55, 55, 55)
 WHITE = (255, 255, 255)
 ZONE_FILL_ALPHA = 0.40
 ZONE_BORDER_M = 0.004
-SHIFT = 4  # sub-pixel bits for cv2.fillPoly
 _NOISE_BANK = 4
 _NOISE_PAD = 32
 Box = tuple[int, int, int, int]  # x0, y0, x1, y1 pixel bounds (exclusive ends)
@@ -104,10 +104,9 @@ class _Canvas:
         self._bg_key: object = None
 
     def poly(self, img: np.ndarray, pts_m: np.ndarray, colour: tuple[int, int, int]) -> Box:
-        """Fill a table-frame polygon anti-aliased; return the pixel box it may touch."""
+        """Fill a table-frame polygon with exact pixel coverage; return the box it may touch."""
         pp = project(self.h, pts_m)
-        px = np.round(pp * (1 << SHIFT)).astype(np.int32)
-        cv2.fillPoly(img, [px], colour, lineType=cv2.LINE_AA, shift=SHIFT)
+        fill_polygon(img, pp, colour)
         lo, hi = pp.min(axis=0), pp.max(axis=0)
         return int(lo[0]) - 2, int(lo[1]) - 2, int(hi[0]) + 3, int(hi[1]) + 3
 

@@ -126,3 +126,51 @@ def test_zone_of_the_table_frames_hue_is_found(colour: str) -> None:
     ]
     assert [d.colour for d in zones] == [colour]
     assert math.hypot(zones[0].x - zone.x, zones[0].y - zone.y) <= 0.005
+
+
+@pytest.mark.parametrize("strong", [False, True], ids=["clean", "strong-effects"])
+@pytest.mark.parametrize("shape", ["box", "cylinder", "triangle"])
+def test_object_sizes_are_true_for_every_colour(shape: str, strong: bool) -> None:
+    # Sizes set contact gaps: a colour threshold cut dim colours (purple, green) 2 mm small
+    # on the light table; the half-contrast edge is right for all of them.
+    from lfdc.compiler.vision.objects import ColourShapeDetector
+    from lfdc.dsl.vocab import PALETTE_BGR
+    from lfdc.runtime.camera import OverheadCamera
+    from lfdc.runtime.world import World
+
+    scene = scene_mod.generate_scene("colour_sorting", 2)
+    template = scene.objects[0]
+    objects = [
+        template.model_copy(
+            update={
+                "id": f"o{k}",
+                "colour": colour,
+                "shape": shape,
+                "size_m": 0.04 + 0.003 * k,
+                "x": 0.15 + 0.17 * (k % 4),
+                "y": 0.15 + 0.2 * (k // 4),
+                "theta": 0.3 * k,
+                "marked": False,
+            }
+        )
+        for k, colour in enumerate(sorted(PALETTE_BGR))
+    ]
+    scene = scene.model_copy(update={"objects": objects, "zones": [], "robots": scene.robots[:1]})
+    robot = scene.robots[0].model_copy(update={"x": 0.75, "y": 0.55})
+    scene = scene.model_copy(update={"robots": [robot]})
+    camera = scene.camera
+    if strong:
+        camera = camera.model_copy(update={"effects": scene_mod.EffectsSpec.strong(5)})
+    cam = OverheadCamera(camera, scene.table)
+    frame = cam.render(World(scene).state())
+    detector = ColourShapeDetector(default_profile().object_profile())
+    found = {
+        d.colour: d for d in detector.detect(frame, np.linalg.inv(cam.homography_table_to_pixel))
+    }
+    errors = {}
+    for o in objects:
+        d = found[o.colour]
+        assert d.shape == shape
+        errors[o.colour] = round(1000 * (d.size_m[0] - o.size_m), 2)
+    limit = 1.0 if strong else 0.5  # mm; one frame, before the tracker's median
+    assert all(abs(e) <= limit for e in errors.values()), errors

@@ -166,3 +166,26 @@ def test_cli_sim_view(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.stdout
     cap = cv2.VideoCapture(str(tmp_path / "v.mp4"))
     assert cap.get(cv2.CAP_PROP_FRAME_COUNT) == 30
+
+
+def test_standing_still_is_idle_whatever_the_operator_meant() -> None:
+    from lfdc.runtime.demonstrators.record import idle_when_still
+    from lfdc.runtime.groundtruth import SkillInterval
+
+    fps, n = 30.0, 150
+    x = np.zeros(n)
+    x[:40] = np.arange(40) * 0.05 / fps  # 5 cm/s
+    x[40:100] = x[39]  # two seconds still
+    x[100:] = x[39] + np.arange(50) * 0.05 / fps
+    x[70:73] += 0.0003  # sub-millimetre settling is no motion
+    poses = {3: np.column_stack([x, np.zeros(n), np.zeros(n)])}
+    skills = [SkillInterval(robot=3, skill="approach", start_frame=0, end_frame=n - 1)]
+    out = idle_when_still(skills, poses, fps)
+    assert [(s.skill, s.start_frame, s.end_frame) for s in out] == [
+        ("approach", 0, 40),
+        ("approach", 99, n - 1),
+    ]
+    # A reversal passes through zero speed for a moment: still a motion.
+    t = np.arange(n) / fps
+    turn = {3: np.column_stack([0.1 * np.sin(t * 1.5), np.zeros(n), np.zeros(n)])}
+    assert idle_when_still(skills, turn, fps) == skills

@@ -28,6 +28,7 @@ zones:
 special: []
 min_side_m: 0.012
 max_side_m: 0.25
-# Measured on the simulator's renders (dark table, anti-aliased edges): masks reach this far
-# past the true edge, so sizes are corrected by it. Re-measure for other footage.
-edge_dilation_px: 0.6
+# Sizes come from each object's edge at half contrast to the table around it; only an
+# object too close to the table's colour for that falls back to its colour mask, taken to
+# reach this many pixels past the true edge.
+edge_dilation_px: 0.0

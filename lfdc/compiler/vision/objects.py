@@ -155,7 +155,7 @@ class ColourShapeDetector:
                 obj = cv2.morphologyEx(
                     _mask(sub, rng.hue, rng.sat, rng.val), cv2.MORPH_OPEN, self._kernel
                 )
-                out.extend(self._from_mask(obj, colour, "object", pixel_to_table, (x0, y0)))
+                out.extend(self._from_mask(obj, colour, "object", pixel_to_table, (x0, y0), small))
         if with_zones:
             zr = self.table.zones
             for colour, rng in self.table.colours.items():
@@ -197,7 +197,13 @@ class ColourShapeDetector:
         return replace(d, size_m=(float(outer[0]), float(outer[1])))
 
     def _from_mask(
-        self, mask: np.ndarray, colour: str, kind: Kind, h: np.ndarray, offset: tuple[int, int]
+        self,
+        mask: np.ndarray,
+        colour: str,
+        kind: Kind,
+        h: np.ndarray,
+        offset: tuple[int, int],
+        image_bgr: np.ndarray | None = None,
     ) -> list[ObjectDetection]:
         ds = self.downscale
         # CCOMP, not EXTERNAL: a zone whose hue matches the table's frame (orange on a
@@ -220,7 +226,12 @@ class ColourShapeDetector:
                 filled = cv2.countNonZero(mask[y - oy : y - oy + hh, x - ox : x - ox + w])
                 if filled / max(cv2.contourArea(c), 1.0) < self.table.zones.min_fill:
                     continue
-            px = (c.reshape(-1, 2).astype(np.float64) + 0.5) * ds - 0.5
+            outline, soft = c, None
+            if kind == "object" and image_bgr is not None:
+                edge = _half_contrast_edge(image_bgr, c)
+                if edge is not None:
+                    outline, soft = edge
+            px = (outline.reshape(-1, 2).astype(np.float64) + 0.5) * ds - 0.5
             tab = apply_homography(h, px).astype(np.float32)
             m = cv2.moments(tab)
             if m["m00"] <= 0:
@@ -245,10 +256,12 @@ class ColourShapeDetector:
                 # a plain shape even with objects and robots notching it.
                 continue
             if kind == "object":
-                inset = pad / 2 - self.table.edge_dilation_px * self._mpp
-                side_long, side_short = _sides_from_area(
-                    shape, area, float(cv2.arcLength(tab, True)), inset, side_long / side_short
-                )
+                if soft is not None:  # m2 per px2: the same outline in table metres and pixels
+                    true_area = soft["m00"] * area / max(cv2.contourArea(outline), 1e-9)
+                else:  # too little contrast to find the edge: a fixed correction
+                    inset = pad / 2 - self.table.edge_dilation_px * self._mpp
+                    true_area = area + float(cv2.arcLength(tab, True)) * inset + math.pi * inset**2
+                side_long, side_short = _sides_from_area(shape, true_area, _aspect(soft or m))
             heading = math.nan
             if kind == "object" and hier[0, ci, 2] != -1:
                 heading = self._mark_heading(contours, hier, ci, h, (cx, cy), side_long)
@@ -347,23 +360,85 @@ class ColourShapeDetector:
         return shape, fill, _fold(ang, sym), sym
 
 
-def _sides_from_area(
-    shape: str, area_m2: float, perimeter_m: float, inset_m: float, aspect: float
-) -> tuple[float, float]:
-    """Footprint sides from the blob's area, which anti-aliased edges leave unbiased.
-
-    The contour runs through boundary pixel centres, ``inset_m`` inside the true edge, so
-    the true area is the contour's plus a band of that width. The bounding rectangle would
-    enclose every stair-step of a rotated edge and overstate a box by up to a pixel a side.
-    """
-    true_area = area_m2 + perimeter_m * inset_m + math.pi * inset_m**2
+def _sides_from_area(shape: str, area_m2: float, aspect: float) -> tuple[float, float]:
+    """Footprint sides from its true area (and a box's ratio of sides)."""
     if shape == "cylinder":
-        d = 2.0 * math.sqrt(true_area / math.pi)
+        d = 2.0 * math.sqrt(area_m2 / math.pi)
         return d, d
     if shape == "triangle":
-        side = math.sqrt(4.0 * true_area / math.sqrt(3.0))
+        side = math.sqrt(4.0 * area_m2 / math.sqrt(3.0))
         return side, side
-    return math.sqrt(true_area * aspect), math.sqrt(true_area / aspect)
+    return math.sqrt(area_m2 * aspect), math.sqrt(area_m2 / aspect)
+
+
+def _aspect(moments: dict[str, float]) -> float:
+    """Long over short side of a rectangle with these second moments (they go as
+    side**3 * other side). A bounding rectangle snaps to whole pixels instead: a square
+    12 px across reads 13 x 12."""
+    mu20, mu02, mu11 = moments["mu20"], moments["mu02"], moments["mu11"]
+    spread = math.hypot(mu20 - mu02, 2.0 * mu11)
+    major, minor = mu20 + mu02 + spread, mu20 + mu02 - spread
+    return math.sqrt(major / minor) if minor > 0 else 1.0
+
+
+# Below this colour contrast (BGR units, grey removed) an edge's half level is lost in noise.
+MIN_EDGE_CONTRAST = 30.0
+
+
+def _chroma(bgr: np.ndarray) -> np.ndarray:
+    """Colour with its grey part removed: shadows, white marks and robots' dark bodies are 0."""
+    x = bgr.astype(np.float32)
+    return x - x.mean(axis=-1, keepdims=True)
+
+
+def _half_contrast_edge(
+    image_bgr: np.ndarray, contour: np.ndarray
+) -> tuple[np.ndarray, dict[str, float]] | None:
+    """The blob's outline and coverage moments (pixels), its edge where colour is halfway
+    to the table.
+
+    A colour threshold cuts a blurred edge wherever the blend leaves the colour's range:
+    up to a pixel inside for dim colours on a light table (a purple cylinder filmed 2 mm
+    small), and it rounds a small triangle's corners off. Blur and anti-aliasing blend the
+    object's colour linearly with the table's, so the half-way level sits on the true edge
+    for any colour, table and lighting. Object and background colours are the medians just
+    inside and just outside the threshold outline, which bounds the search to a pixel
+    around it. The moments weigh each edge pixel by its fraction (its blend), so a straight
+    edge on the pixel grid is not rounded to whole pixels; holes (a painted mark) are object.
+    None when the contrast is too low to tell.
+    """
+    x, y, w, h = cv2.boundingRect(contour)
+    hh, ww = image_bgr.shape[:2]
+    x0, y0, x1, y1 = max(x - 4, 0), max(y - 4, 0), min(x + w + 4, ww), min(y + h + 4, hh)
+    inside = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    cv2.drawContours(inside, [contour], 0, 1, -1, offset=(-x0, -y0))
+    kernel = np.ones((3, 3), np.uint8)
+    core = cv2.erode(inside, kernel) > 0
+    reach = cv2.dilate(inside, kernel) > 0
+    ring = (cv2.dilate(inside, kernel, iterations=3) > 0) & ~reach
+    if core.sum() < 4 or ring.sum() < 4:
+        return None
+    chroma = _chroma(image_bgr[y0:y1, x0:x1])
+    obj = np.median(chroma[core], axis=0)
+    bg = np.median(chroma[ring], axis=0)
+    span = obj - bg
+    contrast2 = float(span @ span)
+    if contrast2 < MIN_EDGE_CONTRAST**2:
+        return None
+    alpha = np.clip((chroma - bg) @ span / contrast2, 0.0, 1.0)
+    body = (reach & (alpha > 0.5)).astype(np.uint8)
+    outlines, _ = cv2.findContours(body, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if not outlines:
+        return None
+    outline = max(outlines, key=cv2.contourArea)
+    if cv2.contourArea(outline) < 4:
+        return None
+    filled = np.zeros_like(body)
+    cv2.drawContours(filled, [outline], 0, 1, -1)  # holes (a painted mark) are object too
+    interior = cv2.erode(filled, kernel) > 0
+    band = (cv2.dilate(filled, kernel) > 0) & ~interior
+    cover = np.where(interior, 1.0, np.where(band, alpha, 0.0)).astype(np.float32)
+    return outline + np.array([x0, y0], dtype=outline.dtype), cv2.moments(cover)
 
 
 def _dedupe(dets: list[ObjectDetection]) -> list[ObjectDetection]:

@@ -96,8 +96,8 @@ class ObjectProfile(StrictModel):
     special: list[SpecialKind] = Field(default_factory=list)
     min_side_m: float = Field(0.012, gt=0.0)
     max_side_m: float = Field(0.25, gt=0.0)
-    # A saturation threshold counts partly covered edge pixels as the object (more so on a
-    # dark table): how far (full-resolution px) masks grow past the true edge.
+    # For objects with too little colour contrast to the table to find their edge at half
+    # contrast: how far (full-resolution px) their colour masks reach past the true edge.
     edge_dilation_px: float = Field(0.0, ge=-2.0, le=2.0)
 
     @model_validator(mode="after")

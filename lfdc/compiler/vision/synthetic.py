@@ -2,8 +2,8 @@
 
 Used by the tests and the benchmark until (and beside) the simulator's own recorder: the
 tracker must be checked on pixels whose truth is known to a fraction of a pixel. Markers
-are warped into place with sub-pixel corners; objects are anti-aliased polygons drawn with
-fractional coordinates. Camera effects (noise, blur, uneven light, a hand-sized occluder)
+are warped into place with sub-pixel corners; objects are polygons filled with exact pixel
+coverage (:mod:`lfdc.raster`). Camera effects (noise, blur, uneven light, a hand-sized occluder)
 are optional.
 """
 
@@ -19,6 +19,7 @@ import numpy as np
 
 from lfdc.compiler.vision.profile import CameraProfile
 from lfdc.dsl.vocab import PALETTE_BGR
+from lfdc.raster import fill_polygon
 
 TABLE_BGR = (150, 152, 155)
 FLOOR_BGR = (50, 50, 50)
@@ -103,13 +104,7 @@ class Renderer:
         w, h = scene.image_size
         base = np.empty((h, w, 3), np.uint8)
         base[:] = FLOOR_BGR
-        cv2.fillConvexPoly(
-            base,
-            _fix(_map(self.t2p, [[0, 0], [tw, 0], [tw, th], [0, th]])),
-            TABLE_BGR,
-            cv2.LINE_AA,
-            4,
-        )
+        fill_polygon(base, _map(self.t2p, [[0, 0], [tw, 0], [tw, th], [0, th]]), TABLE_BGR)
         dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, profile.aruco.dictionary))
         self._dictionary = dictionary
         self._marker_cache: dict[int, np.ndarray] = {}
@@ -117,7 +112,7 @@ class Renderer:
             c = np.asarray(corners)
             centre = c.mean(axis=0)
             plate = (c - centre) * (1 + 0.3) + centre
-            cv2.fillConvexPoly(base, _fix(_map(self.t2p, plate)), (255, 255, 255), cv2.LINE_AA, 4)
+            fill_polygon(base, _map(self.t2p, plate), (255, 255, 255))
             self._warp_marker(base, mid, c)
         self.base = base
         rng = np.random.default_rng(0)
@@ -219,17 +214,12 @@ class Renderer:
             local = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * size / 2
         c, s = math.cos(th), math.sin(th)
         pts = local @ np.array([[c, s], [-s, c]]) + [x, y]
-        cv2.fillPoly(img, [_fix(_map(self.t2p, pts))], bgr, cv2.LINE_AA, 4)
+        fill_polygon(img, _map(self.t2p, pts), bgr)
 
     def frames(self) -> Iterator[np.ndarray]:
         """All frames in order."""
         for i in range(self.scene.n_frames):
             yield self.frame(i)
-
-
-def _fix(pts: np.ndarray) -> np.ndarray:
-    """Pixel-centre coordinates -> OpenCV's 4-fractional-bit fixed point."""
-    return np.round(np.asarray(pts) * 16).astype(np.int32).reshape(-1, 1, 2)
 
 
 def write_video(

@@ -164,6 +164,7 @@ def train_baseline(
     import torch
     from stable_baselines3 import SAC
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import Logger
 
     check_family(config.family)
     if config.steps < 1:
@@ -194,6 +195,9 @@ def train_baseline(
                 on_progress(self.num_timesteps, config.steps)
             return True
 
+    # No log folder: without a logger of its own, SB3 makes an empty SB3-<date> folder in
+    # /tmp on every learn().
+    model.set_logger(Logger(folder=None, output_formats=[]))
     t0 = time.perf_counter()
     model.learn(total_timesteps=config.steps, callback=_Progress())
     wall = time.perf_counter() - t0

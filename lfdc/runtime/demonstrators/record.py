@@ -90,8 +90,11 @@ class TruthRecorder:
     ) -> DemoGroundTruth:
         for rid in list(self._open):
             self._close(rid, self.frames - 1)
-        self.skills.sort(key=lambda s: (s.robot, s.start_frame))
         rp = np.array(self.robot_rows).reshape(self.frames, -1, 3)
+        ids = [r.id for r in self.scene.robots]
+        self.skills = idle_when_still(
+            self.skills, {rid: rp[:, i] for i, rid in enumerate(ids)}, fps
+        )
         op = np.array(self.object_rows).reshape(self.frames, -1, 3)
         robots = [
             RobotTrack(
@@ -131,6 +134,56 @@ class TruthRecorder:
             skills=self.skills,
             success=success,
         )
+
+
+# A robot slower than this (the compiler's default motion threshold), turning slower than
+# this, for this long, is standing still.
+STILL_MPS = 0.01
+STILL_RAD_S = 0.3
+STILL_MIN_S = 0.3
+
+
+def idle_when_still(
+    skills: list[SkillInterval], poses: dict[int, np.ndarray], fps: float
+) -> list[SkillInterval]:
+    """Skill intervals with the stretches where their robot stands still cut out.
+
+    Labels say what a viewer sees: a robot waiting at its slot for the leader to move, or
+    pressing against something that does not give, is idle whatever the operator meant.
+    ``poses`` holds each robot's (T, 3) true poses.
+    """
+    still: dict[int, np.ndarray] = {}
+    for rid, p in poses.items():
+        half = 2  # speeds over 5 frames: the physics' sub-millimetre settling is no motion
+        n = len(p)
+        idx = np.arange(n)
+        lo, hi = np.maximum(idx - half, 0), np.minimum(idx + half, n - 1)
+        span = np.maximum(hi - lo, 1) / fps
+        v = np.hypot(p[hi, 0] - p[lo, 0], p[hi, 1] - p[lo, 1]) / span
+        w = np.abs(np.unwrap(p[:, 2])[hi] - np.unwrap(p[:, 2])[lo]) / span
+        mask = (v < STILL_MPS) & (w < STILL_RAD_S)
+        # Only runs of at least STILL_MIN_S count: a robot reversing passes through zero.
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+        keep = np.zeros(n, dtype=bool)
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            if b - a >= round(STILL_MIN_S * fps):
+                keep[a:b] = True
+        still[rid] = keep
+    out: list[SkillInterval] = []
+    for s in skills:
+        moving = ~still[s.robot][s.start_frame : s.end_frame + 1]
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], moving.astype(np.int8), [0]])))
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            out.append(
+                s.model_copy(
+                    update={
+                        "start_frame": s.start_frame + int(a),
+                        "end_frame": s.start_frame + int(b) - 1,
+                    }
+                )
+            )
+    out.sort(key=lambda s: (s.robot, s.start_frame))
+    return out
 
 
 def _col(values: np.ndarray, digits: int = 5) -> list[float]:

@@ -79,7 +79,12 @@ def feasible_ring_phases(
             f"{prefix}ring target ({tx:.3f}, {ty:.3f}) lies outside the {w:.2f} x {h:.2f} m table"
         )
     period = 2.0 * math.pi / n
-    phases = np.arange(n_phase_samples) * period / n_phase_samples
+    grid = np.arange(n_phase_samples) * period / n_phase_samples
+    # A ring near a corner may fit only in a window narrower than the grid's step: one
+    # rotation between each pair of angles where a slot meets a table edge finds it.
+    phases = np.concatenate(
+        [grid, _between_edge_contacts(target_xy, radius_m, n, table_size, table_margin_m)]
+    )
     slots = ring_slots(target_xy, radius_m, phases, n)
     inside = points_in_table(slots, table_size, table_margin_m).all(axis=1)
     clear = np.ones(len(phases), dtype=bool)
@@ -111,3 +116,30 @@ def feasible_ring_phases(
         f"{prefix}no rotation of the ring at radius {radius_m:.3f} m around ({tx:.3f}, "
         f"{ty:.3f}) is both inside the table and clear of the obstacles"
     )
+
+
+def _between_edge_contacts(
+    target_xy: np.ndarray, radius_m: float, n: int, table_size: tuple[float, float], margin_m: float
+) -> np.ndarray:
+    """Ring rotations midway between consecutive rotations where some slot touches a
+    table edge (less the margin). Whether every slot is on the table cannot change
+    between two such rotations, so these decide it exactly."""
+    period = 2.0 * math.pi / n
+    tx, ty = float(target_xy[0]), float(target_xy[1])
+    w, h = table_size
+    angles = []
+    for centre, lo, hi, shift in (
+        (tx, margin_m, w - margin_m, 0.0),
+        (ty, margin_m, h - margin_m, math.pi / 2),
+    ):
+        for bound in (lo, hi):
+            c = (bound - centre) / radius_m  # cos of the slot's angle from this axis
+            if abs(c) <= 1.0:
+                a = math.acos(c)
+                angles += [shift + a, shift - a]
+    if not angles:
+        return np.zeros(0)
+    slot_offsets = 2.0 * math.pi * np.arange(n) / n
+    edges = np.sort(np.mod(np.subtract.outer(np.array(angles), slot_offsets).ravel(), period))
+    gaps = np.diff(np.concatenate([edges, [edges[0] + period]]))
+    return np.mod(edges + gaps / 2, period)
