@@ -272,6 +272,9 @@ def score_videos(videos: list[Path], classifier: Path | None) -> None:
     tally = Tally()
     for video in videos:
         truth = DemoGroundTruth.load(truth_path_for(video))
+        if not truth.success:
+            print(f"{video.name}: the demonstration failed; skipped")
+            continue
         result = compile_tracks(tracks_for(video), video=video, classifier=model)
         kp, labels = keypoint_scores(result, truth), label_scores(result, truth)
         tally.add(kp, labels)

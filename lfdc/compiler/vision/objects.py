@@ -75,6 +75,21 @@ def _fold(angle: float, period: float) -> float:
     return (angle + period / 2) % period - period / 2
 
 
+@dataclass(frozen=True)
+class _Outline:
+    """One outline measured in table metres and matched to a shape template."""
+
+    centre: tuple[float, float]
+    area_m2: float  # of the polygon through boundary pixel centres
+    sides_m: tuple[float, float]  # long, short: its bounding rectangle, padded a pixel
+    perimeter_m: float
+    moments: dict[str, float]
+    shape: str
+    fill: float
+    theta: float
+    symmetry: float
+
+
 class ColourShapeDetector:
     """HSV thresholds per colour of the profile table, contours, best-fitting shape template.
 
@@ -226,42 +241,39 @@ class ColourShapeDetector:
                 filled = cv2.countNonZero(mask[y - oy : y - oy + hh, x - ox : x - ox + w])
                 if filled / max(cv2.contourArea(c), 1.0) < self.table.zones.min_fill:
                     continue
-            outline, soft = c, None
+            edge = None
             if kind == "object" and image_bgr is not None:
                 edge = _half_contrast_edge(image_bgr, c)
-                if edge is not None:
-                    outline, soft = edge
-            px = (outline.reshape(-1, 2).astype(np.float64) + 0.5) * ds - 0.5
-            tab = apply_homography(h, px).astype(np.float32)
-            m = cv2.moments(tab)
-            if m["m00"] <= 0:
+            seen = self._outline(c, h, kind)
+            if seen is None:
                 continue
-            (rcx, rcy), (rw, rh), rang = cv2.minAreaRect(tab)
-            # One small pixel of outline lost on each side (boundary pixel centres).
-            pad = ds * self._mpp
-            side_long, side_short = max(rw, rh) + pad, min(rw, rh) + pad
+            outline = c
+            if seen.shape == "unknown" and edge is not None:
+                # The colour threshold rounded a small shape's corners off (a triangle's
+                # fill drops below its template's): its half-contrast outline judges it.
+                second = self._outline(edge[0], h, kind)
+                if second is not None and second.shape != "unknown":
+                    seen, outline = second, edge[0]
+            shape, fill, theta, sym = seen.shape, seen.fill, seen.theta, seen.symmetry
+            (cx, cy), area = seen.centre, seen.area_m2
+            side_long, side_short = seen.sides_m
             if side_short < min_side or side_long > self.table.max_side_m * (
                 2.0 if kind == "zone" else 1.0
             ):
                 continue
-            area = float(m["m00"])
-            cx, cy = m["m10"] / m["m00"], m["m01"] / m["m00"]
-            if kind == "zone":
-                # Objects sitting on a zone's edge notch its outline; the bounding
-                # rectangle keeps the zone's true extent where moments would shift.
-                cx, cy = float(rcx), float(rcy)
-            shape, fill, theta, sym = self._classify(tab, area, (rw, rh), rang, (cx, cy))
             if kind == "zone" and fill < 0.5:
                 # A piece of the table's frame (fill ~0.2), not a painted zone: a zone stays
                 # a plain shape even with objects and robots notching it.
                 continue
             if kind == "object":
-                if soft is not None:  # m2 per px2: the same outline in table metres and pixels
-                    true_area = soft["m00"] * area / max(cv2.contourArea(outline), 1e-9)
+                if edge is not None:  # m2 per px2: the same outline in table metres and pixels
+                    true_area = edge[1]["m00"] * area / max(cv2.contourArea(outline), 1e-9)
+                    aspect = _aspect(edge[1])
                 else:  # too little contrast to find the edge: a fixed correction
-                    inset = pad / 2 - self.table.edge_dilation_px * self._mpp
-                    true_area = area + float(cv2.arcLength(tab, True)) * inset + math.pi * inset**2
-                side_long, side_short = _sides_from_area(shape, true_area, _aspect(soft or m))
+                    inset = ds * self._mpp / 2 - self.table.edge_dilation_px * self._mpp
+                    true_area = area + seen.perimeter_m * inset + math.pi * inset**2
+                    aspect = _aspect(seen.moments)
+                side_long, side_short = _sides_from_area(shape, true_area, aspect)
             heading = math.nan
             if kind == "object" and hier[0, ci, 2] != -1:
                 heading = self._mark_heading(contours, hier, ci, h, (cx, cy), side_long)
@@ -283,6 +295,29 @@ class ColourShapeDetector:
                 )
             )
         return found
+
+    def _outline(self, contour: np.ndarray, h: np.ndarray, kind: Kind) -> _Outline | None:
+        """Place, size and classify one outline (pixel-centre contour points, working scale)."""
+        ds = self.downscale
+        px = (contour.reshape(-1, 2).astype(np.float64) + 0.5) * ds - 0.5
+        tab = apply_homography(h, px).astype(np.float32)
+        m = cv2.moments(tab)
+        if m["m00"] <= 0:
+            return None
+        (rcx, rcy), (rw, rh), rang = cv2.minAreaRect(tab)
+        # One small pixel of outline lost on each side (boundary pixel centres).
+        pad = ds * self._mpp
+        sides = (max(rw, rh) + pad, min(rw, rh) + pad)
+        area = float(m["m00"])
+        centre = (m["m10"] / m["m00"], m["m01"] / m["m00"])
+        if kind == "zone":
+            # Objects sitting on a zone's edge notch its outline; the bounding
+            # rectangle keeps the zone's true extent where moments would shift.
+            centre = (float(rcx), float(rcy))
+        shape, fill, theta, sym = self._classify(tab, area, (rw, rh), rang, centre)
+        return _Outline(
+            centre, area, sides, float(cv2.arcLength(tab, True)), m, shape, fill, theta, sym
+        )
 
     def _mark_heading(
         self,
