@@ -1,12 +1,12 @@
 """The compiler against ground truth: keypoint F1 and segment-label accuracy.
 
 Records demos of all five tasks with seeds never used in development or classifier
-training (from 9300 up; a demonstration whose task failed is skipped and listed), compiles
+training (from 9400 up; a demonstration whose task failed is skipped and listed), compiles
 each with ``compile_video`` (pixels only), and scores it against the demo's
 ``.truth.json``. Run twice: with the generator's default camera effects and with the
 effects turned up. Writes ``bench/results/compiler.json``.
 
-    python bench/bench_compiler.py [--per-task 4] [--first-seed 9300]
+    python bench/bench_compiler.py [--per-task 8] [--first-seed 9400] [--jobs 2]
     python bench/bench_compiler.py --videos demos/*.mp4 [--classifier DIR]   # quick scoring
 
 Keypoints: every kind the compiler emits (object-robot contact, object-object contact and
@@ -30,6 +30,7 @@ import json
 import platform
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +48,7 @@ from lfdc.runtime.scene import EffectsSpec
 
 RESULTS = Path(__file__).resolve().parent / "results" / "compiler.json"
 TOLERANCE_FRAMES = 3
-FIRST_SEED = 9300
+FIRST_SEED = 9400
 KEYPOINT_TYPES = ("object_robot", "object_object", "robot_robot", "behaviour_trigger")
 
 
@@ -207,6 +208,7 @@ def run(per_task: int, heavy: bool, tmp: Path, first_seed: int) -> dict:
     tally = Tally()
     per_demo: list[dict] = []
     skipped: list[dict] = []
+    camera = "heavy" if heavy else "default"
     for task in DEMONSTRATORS:
         done, seed = 0, first_seed - 1
         while done < per_task:
@@ -218,14 +220,14 @@ def run(per_task: int, heavy: bool, tmp: Path, first_seed: int) -> dict:
             truth = DemoGroundTruth.load(truth_path_for(video))
             if not truth.success:  # a demonstration that failed demonstrates nothing
                 skipped.append({"task": task, "seed": seed})
-                print(f"  {task:17s} seed {seed}: the demonstration failed; next seed")
+                print(f"  {camera} {task:17s} seed {seed}: the demonstration failed; next seed")
                 continue
             done += 1
             start = time.perf_counter()
             try:
                 result = compile_video(video)
             except LfdcError as exc:  # counted, not hidden: every reference keypoint is missed
-                print(f"  {task:17s} seed {seed}: compile failed: {exc}")
+                print(f"  {camera} {task:17s} seed {seed}: compile failed: {exc}")
                 missed: dict[str, tuple[int, int, int]] = {}
                 for ref in reference_keypoints(truth):
                     missed[ref[1]] = (0, 0, missed.get(ref[1], (0, 0, 0))[2] + 1)
@@ -246,7 +248,7 @@ def run(per_task: int, heavy: bool, tmp: Path, first_seed: int) -> dict:
                     "frames_right": list(labels[2:]),
                 }
             )
-            print(f"  {task:17s} seed {seed}: {_line(kp, labels)}")
+            print(f"  {camera} {task:17s} seed {seed}: {_line(kp, labels)}", flush=True)
     return {
         "demos": len(per_demo),
         **tally.summary(),
@@ -284,7 +286,7 @@ def score_videos(videos: list[Path], classifier: Path | None) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--per-task", type=int, default=4)
+    parser.add_argument("--per-task", type=int, default=8)
     parser.add_argument(
         "--first-seed", type=int, default=FIRST_SEED, help="demo seeds count up from here"
     )
@@ -294,6 +296,7 @@ def main() -> None:
     parser.add_argument(
         "--classifier", type=Path, help="classifier folder (default: the library's)"
     )
+    parser.add_argument("--jobs", type=int, default=2, help="processes (the two cameras)")
     args = parser.parse_args()
     if args.videos:
         score_videos(args.videos, args.classifier)
@@ -303,10 +306,15 @@ def main() -> None:
         "tolerance_frames": TOLERANCE_FRAMES,
         "first_seed": args.first_seed,
     }
-    with tempfile.TemporaryDirectory() as tmp:
-        for name, heavy in (("default_effects", False), ("heavy_effects", True)):
-            print(name)
-            results[name] = r = run(args.per_task, heavy, Path(tmp), args.first_seed)
+    cameras = {"default_effects": False, "heavy_effects": True}
+    with tempfile.TemporaryDirectory() as tmp, ProcessPoolExecutor(args.jobs) as pool:
+        # The two cameras record and compile in separate processes (one core each).
+        runs = {
+            name: pool.submit(run, args.per_task, heavy, Path(tmp), args.first_seed)
+            for name, heavy in cameras.items()
+        }
+        for name, job in runs.items():
+            results[name] = r = job.result()
             print(
                 f"{name}: contact keypoint F1 {r['keypoint_f1']} (all types {r['keypoint_f1_all_types']}), "
                 f"segment labels {r['segment_label_accuracy']}, frames {r['frame_label_accuracy']}"

@@ -134,7 +134,10 @@ def train(
     tree = DecisionTreeClassifier(
         max_depth=max_depth,
         min_samples_leaf=min_samples_leaf,
-        class_weight="balanced",
+        # Unweighted: labels are judged segment by segment, most of which are idle or
+        # approach; balancing the classes made ambiguous idle pieces detach or transport
+        # (1.5 points of segment accuracy on the development demos).
+        class_weight=None,
         random_state=seed,
     )
     tree.fit(x, np.asarray(y))
@@ -151,6 +154,7 @@ def train(
         "seed": seed,
         "max_depth": max_depth,
         "min_samples_leaf": min_samples_leaf,
+        "class_weight": None,
         "sources": sources,
         "lfdc_version": lfdc.__version__,
         "sklearn_version": sklearn_version,

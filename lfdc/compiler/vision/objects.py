@@ -422,8 +422,7 @@ MIN_EDGE_CONTRAST = 30.0
 
 def _chroma(bgr: np.ndarray) -> np.ndarray:
     """Colour with its grey part removed: shadows, white marks and robots' dark bodies are 0."""
-    x = bgr.astype(np.float32)
-    return x - x.mean(axis=-1, keepdims=True)
+    return bgr - bgr.mean(axis=-1, keepdims=True)
 
 
 def _half_contrast_edge(
@@ -436,9 +435,9 @@ def _half_contrast_edge(
     up to a pixel inside for dim colours on a light table (a purple cylinder filmed 2 mm
     small), and it rounds a small triangle's corners off. Blur and anti-aliasing blend the
     object's colour linearly with the table's, so the half-way level sits on the true edge
-    for any colour, table and lighting. Object and background colours are the medians just
-    inside and just outside the threshold outline, which bounds the search to a pixel
-    around it. The moments weigh each edge pixel by its fraction (its blend), so a straight
+    for any colour, table and lighting. Object and background colours are the means just
+    inside and just outside the threshold outline (a robot's dark body beside it has no
+    colour either), which bounds the search to a pixel around it. The moments weigh each edge pixel by its fraction (its blend), so a straight
     edge on the pixel grid is not rounded to whole pixels; holes (a painted mark) are object.
     None when the contrast is too low to tell.
     """
@@ -448,19 +447,23 @@ def _half_contrast_edge(
     inside = np.zeros((y1 - y0, x1 - x0), np.uint8)
     cv2.drawContours(inside, [contour], 0, 1, -1, offset=(-x0, -y0))
     kernel = np.ones((3, 3), np.uint8)
-    core = cv2.erode(inside, kernel) > 0
+    core = cv2.erode(inside, kernel)
     reach = cv2.dilate(inside, kernel) > 0
-    ring = (cv2.dilate(inside, kernel, iterations=3) > 0) & ~reach
-    if core.sum() < 4 or ring.sum() < 4:
+    ring = cv2.dilate(inside, kernel, iterations=3) - cv2.dilate(inside, kernel)
+    if cv2.countNonZero(core) < 4 or cv2.countNonZero(ring) < 4:
         return None
-    chroma = _chroma(image_bgr[y0:y1, x0:x1])
-    obj = np.median(chroma[core], axis=0)
-    bg = np.median(chroma[ring], axis=0)
-    span = obj - bg
+    window = image_bgr[y0:y1, x0:x1]
+    obj = np.array(cv2.mean(window, core)[:3])
+    bg = np.array(cv2.mean(window, ring)[:3])
+    span = _chroma(obj - bg)
     contrast2 = float(span @ span)
     if contrast2 < MIN_EDGE_CONTRAST**2:
         return None
-    alpha = np.clip((chroma - bg) @ span / contrast2, 0.0, 1.0)
+    # Chroma is linear in the blend, and grey has none: alpha = chroma(p - bg) . span / |span|^2
+    # = (p - bg) . span / |span|^2, as span sums to zero.
+    weights = (span / contrast2).astype(np.float32)
+    alpha = cv2.transform(window.astype(np.float32), weights[None, :]) - float(bg @ weights)
+    alpha = np.clip(alpha.reshape(window.shape[:2]), 0.0, 1.0)
     body = (reach & (alpha > 0.5)).astype(np.uint8)
     outlines, _ = cv2.findContours(body, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     if not outlines:
