@@ -179,3 +179,14 @@ def test_plan_ring_caches_one_planner_per_size():
     second = plan_ring(np.array([0.4, 0.3]), 0.12, robots, TABLE, segment_id="s")
     assert _PLANNERS[6] is planner and len(first.slots) == 6
     np.testing.assert_allclose(first.slots, second.slots)
+
+
+def test_ring_that_fits_only_in_a_narrow_window_of_rotations_is_found() -> None:
+    # Near a corner, 5 slots at 0.195 m fit the table only within ~0.1 deg of rotation,
+    # between two samples of the phase grid (a case the property test once drew).
+    planner = PLANNERS[5]
+    target = np.array([0.195, 0.403])
+    robots = np.array([[0.1, 0.1], [0.3, 0.1], [0.5, 0.1], [0.7, 0.1], [0.7, 0.5]])
+    plan = planner.solve(target, 0.195, robots, TABLE, [], segment_id="ring")
+    m = planner.table_margin_m
+    assert ((plan.slots >= m - 1e-9) & (plan.slots <= np.array(TABLE) - m + 1e-9)).all()
