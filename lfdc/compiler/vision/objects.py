@@ -241,19 +241,20 @@ class ColourShapeDetector:
                 filled = cv2.countNonZero(mask[y - oy : y - oy + hh, x - ox : x - ox + w])
                 if filled / max(cv2.contourArea(c), 1.0) < self.table.zones.min_fill:
                     continue
-            edge = None
+            blend = None
             if kind == "object" and image_bgr is not None:
-                edge = _half_contrast_edge(image_bgr, c)
+                blend = _Blend.around(image_bgr, c)
             seen = self._outline(c, h, kind)
             if seen is None:
                 continue
             outline = c
-            if seen.shape == "unknown" and edge is not None:
+            if seen.shape == "unknown" and blend is not None:
                 # The colour threshold rounded a small shape's corners off (a triangle's
-                # fill drops below its template's): its half-contrast outline judges it.
-                second = self._outline(edge[0], h, kind)
+                # fill drops below its template's): its half-coverage outline judges it.
+                refined = blend.outline()
+                second = self._outline(refined, h, kind) if refined is not None else None
                 if second is not None and second.shape != "unknown":
-                    seen, outline = second, edge[0]
+                    seen, outline = second, refined
             shape, fill, theta, sym = seen.shape, seen.fill, seen.theta, seen.symmetry
             (cx, cy), area = seen.centre, seen.area_m2
             side_long, side_short = seen.sides_m
@@ -266,9 +267,10 @@ class ColourShapeDetector:
                 # a plain shape even with objects and robots notching it.
                 continue
             if kind == "object":
-                if edge is not None:  # m2 per px2: the same outline in table metres and pixels
-                    true_area = edge[1]["m00"] * area / max(cv2.contourArea(outline), 1e-9)
-                    aspect = _aspect(edge[1])
+                if blend is not None:  # m2 per px2: the same outline in table metres and pixels
+                    cover = blend.moments()
+                    true_area = cover["m00"] * area / max(cv2.contourArea(outline), 1e-9)
+                    aspect = _aspect(cover)
                 else:  # too little contrast to find the edge: a fixed correction
                     inset = ds * self._mpp / 2 - self.table.edge_dilation_px * self._mpp
                     true_area = area + seen.perimeter_m * inset + math.pi * inset**2
@@ -368,7 +370,9 @@ class ColourShapeDetector:
             r = float(np.partition(dist, k)[k])
             fills["circle"] = min(area / max(math.pi * r * r, 1e-12), 1.0)
         tri = None
-        if "triangle" in self._template_shape:
+        # A triangle fills at most ~0.6 of its circle or rectangle, and a shape filling
+        # either better fills its enclosing triangle less: no triangle to look for then.
+        if "triangle" in self._template_shape and max(fills.values(), default=0.0) < 0.75:
             try:
                 tri_area, tri = cv2.minEnclosingTriangle(cv2.convexHull(tab.reshape(-1, 1, 2)))
                 fills["triangle"] = area / max(float(tri_area), 1e-12)
@@ -418,65 +422,80 @@ def _aspect(moments: dict[str, float]) -> float:
 
 # Below this colour contrast (BGR units, grey removed) an edge's half level is lost in noise.
 MIN_EDGE_CONTRAST = 30.0
+_KERNEL = np.ones((3, 3), np.uint8)
 
 
-def _chroma(bgr: np.ndarray) -> np.ndarray:
-    """Colour with its grey part removed: shadows, white marks and robots' dark bodies are 0."""
-    return bgr - bgr.mean(axis=-1, keepdims=True)
-
-
-def _half_contrast_edge(
-    image_bgr: np.ndarray, contour: np.ndarray
-) -> tuple[np.ndarray, dict[str, float]] | None:
-    """The blob's outline and coverage moments (pixels), its edge where colour is halfway
-    to the table.
+class _Blend:
+    """How far each pixel around a blob is from the table's colour towards the object's.
 
     A colour threshold cuts a blurred edge wherever the blend leaves the colour's range:
     up to a pixel inside for dim colours on a light table (a purple cylinder filmed 2 mm
     small), and it rounds a small triangle's corners off. Blur and anti-aliasing blend the
-    object's colour linearly with the table's, so the half-way level sits on the true edge
-    for any colour, table and lighting. Object and background colours are the means just
-    inside and just outside the threshold outline (a robot's dark body beside it has no
-    colour either), which bounds the search to a pixel around it. The moments weigh each edge pixel by its fraction (its blend), so a straight
-    edge on the pixel grid is not rounded to whole pixels; holes (a painted mark) are object.
-    None when the contrast is too low to tell.
+    object's colour linearly with the table's, so the blend fraction ``alpha`` says how
+    much of each pixel the object covers, for any colour, table and lighting. Object and
+    table colours are the means just inside and just outside the threshold outline (a
+    robot's dark body beside it has no colour either); alpha is read up to two pixels
+    around that outline.
     """
-    x, y, w, h = cv2.boundingRect(contour)
-    hh, ww = image_bgr.shape[:2]
-    x0, y0, x1, y1 = max(x - 4, 0), max(y - 4, 0), min(x + w + 4, ww), min(y + h + 4, hh)
-    inside = np.zeros((y1 - y0, x1 - x0), np.uint8)
-    cv2.drawContours(inside, [contour], 0, 1, -1, offset=(-x0, -y0))
-    kernel = np.ones((3, 3), np.uint8)
-    core = cv2.erode(inside, kernel)
-    reach = cv2.dilate(inside, kernel) > 0
-    ring = cv2.dilate(inside, kernel, iterations=3) - cv2.dilate(inside, kernel)
-    if cv2.countNonZero(core) < 4 or cv2.countNonZero(ring) < 4:
-        return None
-    window = image_bgr[y0:y1, x0:x1]
-    obj = np.array(cv2.mean(window, core)[:3])
-    bg = np.array(cv2.mean(window, ring)[:3])
-    span = _chroma(obj - bg)
-    contrast2 = float(span @ span)
-    if contrast2 < MIN_EDGE_CONTRAST**2:
-        return None
-    # Chroma is linear in the blend, and grey has none: alpha = chroma(p - bg) . span / |span|^2
-    # = (p - bg) . span / |span|^2, as span sums to zero.
-    weights = (span / contrast2).astype(np.float32)
-    alpha = cv2.transform(window.astype(np.float32), weights[None, :]) - float(bg @ weights)
-    alpha = np.clip(alpha.reshape(window.shape[:2]), 0.0, 1.0)
-    body = (reach & (alpha > 0.5)).astype(np.uint8)
-    outlines, _ = cv2.findContours(body, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-    if not outlines:
-        return None
-    outline = max(outlines, key=cv2.contourArea)
-    if cv2.contourArea(outline) < 4:
-        return None
-    filled = np.zeros_like(body)
-    cv2.drawContours(filled, [outline], 0, 1, -1)  # holes (a painted mark) are object too
-    interior = cv2.erode(filled, kernel) > 0
-    band = (cv2.dilate(filled, kernel) > 0) & ~interior
-    cover = np.where(interior, 1.0, np.where(band, alpha, 0.0)).astype(np.float32)
-    return outline + np.array([x0, y0], dtype=outline.dtype), cv2.moments(cover)
+
+    def __init__(
+        self,
+        alpha: np.ndarray,
+        inside: np.ndarray,
+        core: np.ndarray,
+        near: np.ndarray,
+        corner: tuple[int, int],
+    ) -> None:
+        self.alpha, self.corner = alpha, corner
+        self.inside, self.core, self.near = inside, core, near  # masks: outline, -1 px, +2 px
+
+    @classmethod
+    def around(cls, image_bgr: np.ndarray, contour: np.ndarray) -> _Blend | None:
+        """The blend around ``contour`` (working-scale pixels); None when the object's and
+        the table's colours are too close to tell apart."""
+        x, y, w, h = cv2.boundingRect(contour)
+        hh, ww = image_bgr.shape[:2]
+        x0, y0, x1, y1 = max(x - 4, 0), max(y - 4, 0), min(x + w + 4, ww), min(y + h + 4, hh)
+        inside = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        cv2.drawContours(inside, [contour], 0, 1, -1, offset=(-x0, -y0))
+        core = cv2.erode(inside, _KERNEL)
+        near = cv2.dilate(inside, _KERNEL, iterations=2)
+        ring = cv2.dilate(near, _KERNEL, iterations=2) - near
+        if cv2.countNonZero(core) < 4 or cv2.countNonZero(ring) < 4:
+            return None
+        window = image_bgr[y0:y1, x0:x1]
+        obj, bg = cv2.mean(window, core)[:3], cv2.mean(window, ring)[:3]
+        # Chroma: colour less its grey part, which shadows, white marks and robots' dark
+        # bodies are made of. It is linear in the blend; span sums to zero, so
+        # alpha = chroma(p - bg) . span / |span|^2 = (p - bg) . span / |span|^2.
+        diff = [o - b for o, b in zip(obj, bg, strict=True)]
+        grey = sum(diff) / 3.0
+        span = [d - grey for d in diff]
+        contrast2 = sum(v * v for v in span)
+        if contrast2 < MIN_EDGE_CONTRAST**2:
+            return None
+        weights = np.array([span], np.float32) / contrast2
+        offset = sum(b * w for b, w in zip(bg, weights[0], strict=True))
+        alpha = cv2.transform(window.astype(np.float32), weights) - offset
+        return cls(alpha.reshape(window.shape[:2]), inside, core > 0, near > 0, (x0, y0))
+
+    def moments(self) -> dict[str, float]:
+        """Moments of the object's coverage: 1 inside the threshold outline (a painted mark
+        included), alpha in the two pixels around its edge. Unclipped, noise averages out."""
+        cover = np.where(self.core, 1.0, np.where(self.near, self.alpha, 0.0))
+        return cv2.moments(cover.astype(np.float32))
+
+    def outline(self) -> np.ndarray | None:
+        """The outline at half coverage (working-scale pixel-centre points), or None."""
+        reach = cv2.dilate(self.inside, _KERNEL) > 0
+        body = (reach & (self.alpha > 0.5)).astype(np.uint8)
+        outlines, _ = cv2.findContours(body, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        if not outlines:
+            return None
+        best = max(outlines, key=cv2.contourArea)
+        if cv2.contourArea(best) < 4:
+            return None
+        return best + np.array(self.corner, dtype=best.dtype)
 
 
 def _dedupe(dets: list[ObjectDetection]) -> list[ObjectDetection]:

@@ -11,7 +11,10 @@ area searched). Objects are found on a half-resolution HSV image.
 from __future__ import annotations
 
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 
 import cv2
@@ -101,7 +104,11 @@ def track_video(
     per_frame = profile.homography.mode == "per_frame" and h_info["source"] == "corner_markers"
     alpha = profile.homography.smoothing
 
-    with VideoReader(video_path) as reader:
+    # With a fixed table map, a frame's markers and objects are independent: the markers
+    # are searched in a second thread (OpenCV lets go of the GIL) while objects are found.
+    # A per-frame map must come from the markers first.
+    marker_thread = None if per_frame else ThreadPoolExecutor(1, thread_name_prefix="markers")
+    with VideoReader(video_path) as reader, marker_thread or nullcontext():
         fps = reader.fps
         total = reader.announced_frames
         robots = RobotTracker(profile.robots.id_min, profile.robots.id_max, fps)
@@ -117,12 +124,21 @@ def track_video(
             full = need_full or n % spec.full_search_every == 0
             shape = frame.shape[:2]
             if full:
-                found = markers.detect(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+                search = partial(markers.detect, cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
             else:
                 # Only the search windows are converted to grey: most of a frame is never read.
-                found = markers.detect_in(
-                    frame, robots.search_regions(n, half_px, shape) + corner_rois
+                search = partial(
+                    markers.detect_in, frame, robots.search_regions(n, half_px, shape) + corner_rois
                 )
+            with_zones = n % spec.zone_every == 0
+            zone_frames += with_zones
+            dets: list | None = None
+            if marker_thread is not None:
+                job = marker_thread.submit(search)
+                dets = detector.detect(frame, h, with_zones=with_zones)
+                found = job.result()
+            else:
+                found = search()
             if per_frame:
                 fit = fitter.fit(found)
                 if fit is not None:
@@ -130,9 +146,8 @@ def track_video(
                 corner_rois = _corner_regions(found, fitter.corner_ids, spec.roi_margin_px, shape)
             seen, robots_missing, lost = robots.update(n, found.ids, found.corners_px, h)
             need_full = lost
-            with_zones = n % spec.zone_every == 0
-            zone_frames += with_zones
-            dets = detector.detect(frame, h, with_zones=with_zones)
+            if dets is None:
+                dets = detector.detect(frame, h, with_zones=with_zones)
             obj_dets = [d for d in dets if d.kind == "object"]
             for d in dets:
                 if d.kind == "zone":
