@@ -241,12 +241,21 @@ class ColourShapeDetector:
                 filled = cv2.countNonZero(mask[y - oy : y - oy + hh, x - ox : x - ox + w])
                 if filled / max(cv2.contourArea(c), 1.0) < self.table.zones.min_fill:
                     continue
-            blend = None
-            if kind == "object" and image_bgr is not None:
-                blend = _Blend.around(image_bgr, c)
             seen = self._outline(c, h, kind)
             if seen is None:
                 continue
+            side_long, side_short = seen.sides_m
+            if side_short < min_side or side_long > self.table.max_side_m * (
+                2.0 if kind == "zone" else 1.0
+            ):
+                continue
+            if kind == "zone" and seen.fill < 0.5:
+                # A piece of the table's frame (fill ~0.2), not a painted zone: a zone stays
+                # a plain shape even with objects and robots notching it.
+                continue
+            blend = None
+            if kind == "object" and image_bgr is not None:
+                blend = _Blend.around(image_bgr, c)
             outline = c
             if seen.shape == "unknown" and blend is not None:
                 # The colour threshold rounded a small shape's corners off (a triangle's
@@ -257,15 +266,6 @@ class ColourShapeDetector:
                     seen, outline = second, refined
             shape, fill, theta, sym = seen.shape, seen.fill, seen.theta, seen.symmetry
             (cx, cy), area = seen.centre, seen.area_m2
-            side_long, side_short = seen.sides_m
-            if side_short < min_side or side_long > self.table.max_side_m * (
-                2.0 if kind == "zone" else 1.0
-            ):
-                continue
-            if kind == "zone" and fill < 0.5:
-                # A piece of the table's frame (fill ~0.2), not a painted zone: a zone stays
-                # a plain shape even with objects and robots notching it.
-                continue
             if kind == "object":
                 if blend is not None:  # m2 per px2: the same outline in table metres and pixels
                     cover = blend.moments()
