@@ -5,7 +5,8 @@ seen in ``warmup_frames`` frames (usually the first half second) and fixes the p
 table map; the second tracks every frame. Markers are searched in the whole frame every
 ``full_search_every`` frames and whenever a robot goes missing, and otherwise only in small
 windows around each robot's predicted position (the cost of ArUco detection grows with the
-area searched). Objects are found on a half-resolution HSV image.
+area searched). Objects are found on a half-resolution HSV image, while a second thread
+searches the frame's markers; a third decodes ahead.
 """
 
 from __future__ import annotations
