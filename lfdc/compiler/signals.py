@@ -140,23 +140,32 @@ def polygon_gap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.min(gaps, axis=0)
 
 
-def robot_object_gap(
-    rx: np.ndarray, ry: np.ndarray, rtheta: np.ndarray, obj: ObjectTrack, robot_size_m: float
-) -> np.ndarray:
-    """Edge-to-edge gap (m) between a robot's square body and an object (NaN when unseen)."""
-    ox, oy = fill_gaps(obj.x), fill_gaps(obj.y)
-    robot = square_vertices(rx, ry, rtheta, robot_size_m)
+def object_footprint(obj: ObjectTrack, centre: np.ndarray) -> np.ndarray | None:
+    """(T, K, 2) corners of a box's or triangle's footprint at ``centre`` (T, 2) in every
+    frame; None for a cylinder, which is round.
+
+    The angle is median-filtered: a contour's orientation flickers for a frame or two (see
+    angular_speed), and at a corner a few hundredths of a radian is a millimetre.
+    """
     if obj.shape == "cylinder":
-        gap = point_polygon_gap(ox, oy, robot) - obj.size_m[0] / 2
+        return None
+    theta = (
+        median_filter(fill_gaps(obj.theta), size=5, mode="nearest")
+        if np.isfinite(obj.theta).any()
+        else np.zeros(len(centre))
+    )
+    return footprint_vertices(obj, centre[:, 0], centre[:, 1], theta)
+
+
+def robot_object_gap(
+    body: np.ndarray, obj: ObjectTrack, centre: np.ndarray, footprint: np.ndarray | None
+) -> np.ndarray:
+    """Edge-to-edge gap (m) between a robot's square ``body`` (T, 4, 2) and an object (NaN
+    when unseen): its ``footprint`` polygon, or for a cylinder a disc round ``centre``."""
+    if footprint is None:
+        gap = point_polygon_gap(centre[:, 0], centre[:, 1], body) - obj.size_m[0] / 2
     else:
-        # Median-filtered: a contour's orientation flickers for a frame or two (see
-        # angular_speed), and at a corner a few hundredths of a radian is a millimetre.
-        theta = (
-            median_filter(fill_gaps(obj.theta), size=5, mode="nearest")
-            if np.isfinite(obj.theta).any()
-            else np.zeros_like(ox)
-        )
-        gap = polygon_gap(robot, footprint_vertices(obj, ox, oy, theta))
+        gap = polygon_gap(body, footprint)
     return np.where(obj.valid, gap, np.nan)
 
 
@@ -233,6 +242,9 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         on = (rspeed[:, j] > settings.motion_speed_mps) | turning
         rmoving[:, j] = debounce(on, min_frames)
 
+    bodies = [
+        square_vertices(rx[:, j], ry[:, j], rth[:, j], settings.robot_size_m) for j in range(n_r)
+    ]
     oxy = np.zeros((t, n_o, 2))
     oth = np.full((t, n_o), np.nan)
     ovis = np.zeros((t, n_o), dtype=bool)
@@ -249,10 +261,9 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         omoving[:, k] = debounce(
             ((v > settings.motion_speed_mps / 2) | (spin > TURNING_RAD_S)) & ovis[:, k], min_frames
         )
+        footprint = object_footprint(obj, oxy[:, k])
         for j in range(n_r):
-            gap[:, j, k] = robot_object_gap(
-                rx[:, j], ry[:, j], rth[:, j], obj, settings.robot_size_m
-            )
+            gap[:, j, k] = robot_object_gap(bodies[j], obj, oxy[:, k], footprint)
 
     # Hysteresis at the camera's resolution (~1.3 mm a pixel in the simulator's footage):
     # contact begins within about a pixel and ends only past two.

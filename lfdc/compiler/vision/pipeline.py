@@ -133,22 +133,19 @@ def track_video(
                 )
             with_zones = n % spec.zone_every == 0
             zone_frames += with_zones
-            dets: list | None = None
-            if marker_thread is not None:
-                job = marker_thread.submit(search)
-                dets = detector.detect(frame, h, with_zones=with_zones)
-                found = job.result()
-            else:
+            if marker_thread is None:  # per-frame map: this frame's markers move it first
                 found = search()
-            if per_frame:
                 fit = fitter.fit(found)
                 if fit is not None:
                     h = normalise((1 - alpha) * h + alpha * fit[0])
                 corner_rois = _corner_regions(found, fitter.corner_ids, spec.roi_margin_px, shape)
+                dets = detector.detect(frame, h, with_zones=with_zones)
+            else:
+                job = marker_thread.submit(search)
+                dets = detector.detect(frame, h, with_zones=with_zones)
+                found = job.result()
             seen, robots_missing, lost = robots.update(n, found.ids, found.corners_px, h)
             need_full = lost
-            if dets is None:
-                dets = detector.detect(frame, h, with_zones=with_zones)
             obj_dets = [d for d in dets if d.kind == "object"]
             for d in dets:
                 if d.kind == "zone":

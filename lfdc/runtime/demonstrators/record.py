@@ -160,30 +160,33 @@ def idle_when_still(
         lo, hi = np.maximum(idx - half, 0), np.minimum(idx + half, n - 1)
         span = np.maximum(hi - lo, 1) / fps
         v = np.hypot(p[hi, 0] - p[lo, 0], p[hi, 1] - p[lo, 1]) / span
-        w = np.abs(np.unwrap(p[:, 2])[hi] - np.unwrap(p[:, 2])[lo]) / span
-        mask = (v < STILL_MPS) & (w < STILL_RAD_S)
+        heading = np.unwrap(p[:, 2])
+        w = np.abs(heading[hi] - heading[lo]) / span
         # Only runs of at least STILL_MIN_S count: a robot reversing passes through zero.
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
         keep = np.zeros(n, dtype=bool)
-        for a, b in zip(edges[::2], edges[1::2], strict=True):
+        for a, b in _runs((v < STILL_MPS) & (w < STILL_RAD_S)):
             if b - a >= round(STILL_MIN_S * fps):
                 keep[a:b] = True
         still[rid] = keep
     out: list[SkillInterval] = []
     for s in skills:
-        moving = ~still[s.robot][s.start_frame : s.end_frame + 1]
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], moving.astype(np.int8), [0]])))
-        for a, b in zip(edges[::2], edges[1::2], strict=True):
+        for a, b in _runs(~still[s.robot][s.start_frame : s.end_frame + 1]):
             out.append(
                 s.model_copy(
                     update={
-                        "start_frame": s.start_frame + int(a),
-                        "end_frame": s.start_frame + int(b) - 1,
+                        "start_frame": s.start_frame + a,
+                        "end_frame": s.start_frame + b - 1,
                     }
                 )
             )
     out.sort(key=lambda s: (s.robot, s.start_frame))
     return out
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``(start, end)`` (end exclusive) of every run of True in ``mask``."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def _col(values: np.ndarray, digits: int = 5) -> list[float]:
