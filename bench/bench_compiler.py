@@ -4,7 +4,8 @@ Records demos of all five tasks with seeds never used in development or classifi
 training (from 9400 up; a demonstration whose task failed is skipped and listed), compiles
 each with ``compile_video`` (pixels only), and scores it against the demo's
 ``.truth.json``. Run twice: with the generator's default camera effects and with the
-effects turned up. Writes ``bench/results/compiler.json``.
+effects turned up (``EffectsSpec.strong``: noise, blur, uneven light, tilt), without and
+with a hand sweeping across the table. Writes ``bench/results/compiler.json``.
 
     python bench/bench_compiler.py [--per-task 8] [--first-seed 9400] [--jobs 2]
     python bench/bench_compiler.py --videos demos/*.mp4 [--classifier DIR]   # quick scoring
@@ -19,8 +20,12 @@ collision arbiters instead, which make and break at sub-millimetre gaps while pu
 Segment labels: each compiled robot segment against the ground-truth skill that fills
 most of its frames; frames: per-frame agreement over every robot's timeline.
 
-Targets (issue 4): keypoints F1 >= 0.95 within 3 frames (>= 0.9 with heavy effects);
-segment skill labels >= 97 % correct.
+Tracking: robot position and heading RMS, robot frames tracked, object position RMS, all
+against the true poses of the same demos.
+
+Targets (issue 4): robot RMS <= 5 mm, heading <= 2 deg, objects <= 5 mm, robots tracked in
+>= 99 % of frames (>= 95 % with heavy effects and the hand); keypoints F1 >= 0.95 within 3
+frames (>= 0.9 with heavy effects and the hand); segment skill labels >= 97 % correct.
 """
 
 from __future__ import annotations
@@ -172,6 +177,52 @@ def label_scores(result: CompileResult, truth: DemoGroundTruth) -> tuple[int, in
     return seg_ok, seg_n, fr_ok, fr_n
 
 
+# Sums over every demo: robot position and heading squared errors and their frame count,
+# robot frames, robot frames tracked, object position squared errors and their frame count.
+TRACKING_FIELDS = (
+    "robot_sq_m2",
+    "heading_sq_rad2",
+    "robot_err_n",
+    "robot_frames",
+    "robot_tracked",
+    "object_sq_m2",
+    "object_err_n",
+)
+
+
+def tracking_scores(result: CompileResult, truth: DemoGroundTruth) -> np.ndarray:
+    """The tracks against the simulator's true poses (see :data:`TRACKING_FIELDS`). A robot
+    never tracked counts as untracked in every frame; each true object is compared with the
+    compiled track of its colour that overlaps it most."""
+    out = np.zeros(len(TRACKING_FIELDS))
+    tracks = result.tracks
+    for r in truth.robots:
+        out[3] += truth.frame_count
+        try:
+            t = tracks.robot(r.id)
+        except KeyError:
+            continue
+        v = t.valid
+        out[0] += float(
+            np.sum((t.x[v] - np.asarray(r.x)[v]) ** 2 + (t.y[v] - np.asarray(r.y)[v]) ** 2)
+        )
+        out[1] += float(np.sum(np.angle(np.exp(1j * (t.theta[v] - np.asarray(r.theta)[v]))) ** 2))
+        out[2] += int(v.sum())
+        out[4] += int(v.sum())
+    for o in truth.objects:
+        seen = np.asarray(o.visible)
+        tracked = [c for c in tracks.objects if c.kind != "zone" and c.colour == o.colour]
+        if not tracked:
+            continue
+        best = max(tracked, key=lambda c: int((c.valid & seen).sum()))
+        v = best.valid & seen
+        out[5] += float(
+            np.sum((best.x[v] - np.asarray(o.x)[v]) ** 2 + (best.y[v] - np.asarray(o.y)[v]) ** 2)
+        )
+        out[6] += int(v.sum())
+    return out
+
+
 def f1(tp: int, fp: int, fn: int) -> float:
     return round(2 * tp / max(2 * tp + fp + fn, 1), 4)
 
@@ -182,12 +233,20 @@ class Tally:
     def __init__(self) -> None:
         self.keypoints: dict[str, np.ndarray] = {}
         self.labels = np.zeros(4, dtype=np.int64)  # segments right, segments, frames right, frames
+        self.tracking = np.zeros(len(TRACKING_FIELDS))
 
-    def add(self, keypoints: dict[str, tuple[int, int, int]], labels: tuple[int, ...]) -> None:
+    def add(
+        self,
+        keypoints: dict[str, tuple[int, int, int]],
+        labels: tuple[int, ...],
+        tracking: np.ndarray | None = None,
+    ) -> None:
         for kind, counts in keypoints.items():
             self.keypoints.setdefault(kind, np.zeros(3, dtype=np.int64))
             self.keypoints[kind] += counts
         self.labels += labels
+        if tracking is not None:
+            self.tracking += tracking
 
     def summary(self) -> dict[str, object]:
         kp = {k: [int(v) for v in c] for k, c in self.keypoints.items()}
@@ -201,22 +260,42 @@ class Tally:
             "physics_contact_f1": f1(*kp.get("physics_contact", [0, 0, 0])),
             "segment_label_accuracy": round(so / max(sn, 1), 4),
             "frame_label_accuracy": round(fo / max(fn, 1), 4),
+            **self._tracking_summary(),
+        }
+
+    def _tracking_summary(self) -> dict[str, float]:
+        rsq, hsq, rn, frames, tracked, osq, on = self.tracking
+        if frames == 0:
+            return {}
+        return {
+            "robot_pos_rms_mm": round(1000 * float(np.sqrt(rsq / max(rn, 1))), 3),
+            "robot_heading_rms_deg": round(float(np.degrees(np.sqrt(hsq / max(rn, 1)))), 3),
+            "robot_frames_tracked": round(float(tracked / frames), 4),
+            "object_pos_rms_mm": round(1000 * float(np.sqrt(osq / max(on, 1))), 3),
         }
 
 
-def run(per_task: int, heavy: bool, tmp: Path, first_seed: int) -> dict:
+# The cameras the compiler is measured through: default effects; a poor camera; the poor
+# camera with a hand sweeping across the table (the issue's heavy case).
+CAMERAS = ("default_effects", "heavy_effects", "heavy_effects_with_hand")
+
+
+def camera_effects(camera: str, seed: int) -> EffectsSpec | None:
+    if camera == "default_effects":
+        return None
+    return EffectsSpec.strong(seed, hand=camera == "heavy_effects_with_hand")
+
+
+def run(per_task: int, camera: str, tmp: Path, first_seed: int) -> dict:
     tally = Tally()
     per_demo: list[dict] = []
     skipped: list[dict] = []
-    camera = "heavy" if heavy else "default"
     for task in DEMONSTRATORS:
         done, seed = 0, first_seed - 1
         while done < per_task:
             seed += 1
-            video = tmp / f"{task}_{seed}{'_heavy' if heavy else ''}.mp4"
-            record_demo(
-                task, seed, None, video, effects=EffectsSpec.strong(seed) if heavy else None
-            )
+            video = tmp / f"{task}_{seed}_{camera}.mp4"
+            record_demo(task, seed, None, video, effects=camera_effects(camera, seed))
             truth = DemoGroundTruth.load(truth_path_for(video))
             if not truth.success:  # a demonstration that failed demonstrates nothing
                 skipped.append({"task": task, "seed": seed})
@@ -231,12 +310,14 @@ def run(per_task: int, heavy: bool, tmp: Path, first_seed: int) -> dict:
                 missed: dict[str, tuple[int, int, int]] = {}
                 for ref in reference_keypoints(truth):
                     missed[ref[1]] = (0, 0, missed.get(ref[1], (0, 0, 0))[2] + 1)
-                tally.add(missed, (0, 0, 0, truth.frame_count * len(truth.robots)))
+                untracked = np.zeros(len(TRACKING_FIELDS))
+                untracked[3] = truth.frame_count * len(truth.robots)
+                tally.add(missed, (0, 0, 0, truth.frame_count * len(truth.robots)), untracked)
                 per_demo.append({"task": task, "seed": seed, "compile_error": str(exc)})
                 continue
             seconds = time.perf_counter() - start
             kp, labels = keypoint_scores(result, truth), label_scores(result, truth)
-            tally.add(kp, labels)
+            tally.add(kp, labels, tracking_scores(result, truth))
             per_demo.append(
                 {
                     "task": task,
@@ -279,7 +360,7 @@ def score_videos(videos: list[Path], classifier: Path | None) -> None:
             continue
         result = compile_tracks(tracks_for(video), video=video, classifier=model)
         kp, labels = keypoint_scores(result, truth), label_scores(result, truth)
-        tally.add(kp, labels)
+        tally.add(kp, labels, tracking_scores(result, truth))
         print(f"{video.name}: {_line(kp, labels)}")
     print(json.dumps(tally.summary(), indent=1))
 
@@ -296,7 +377,7 @@ def main() -> None:
     parser.add_argument(
         "--classifier", type=Path, help="classifier folder (default: the library's)"
     )
-    parser.add_argument("--jobs", type=int, default=2, help="processes (the two cameras)")
+    parser.add_argument("--jobs", type=int, default=2, help="processes (one camera each)")
     args = parser.parse_args()
     if args.videos:
         score_videos(args.videos, args.classifier)
@@ -306,12 +387,11 @@ def main() -> None:
         "tolerance_frames": TOLERANCE_FRAMES,
         "first_seed": args.first_seed,
     }
-    cameras = {"default_effects": False, "heavy_effects": True}
     with tempfile.TemporaryDirectory() as tmp, ProcessPoolExecutor(args.jobs) as pool:
-        # The two cameras record and compile in separate processes (one core each).
+        # The cameras record and compile in separate processes.
         runs = {
-            name: pool.submit(run, args.per_task, heavy, Path(tmp), args.first_seed)
-            for name, heavy in cameras.items()
+            name: pool.submit(run, args.per_task, name, Path(tmp), args.first_seed)
+            for name in CAMERAS
         }
         for name, job in runs.items():
             results[name] = r = job.result()

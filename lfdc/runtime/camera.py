@@ -34,6 +34,9 @@ WALL_BGR = (60, 80, 105)
 TABLE_BGR = (185, 185, 185)
 ROBOT_BODY_BGR = (55, 55, 55)
 WHITE = (255, 255, 255)
+SKIN_BGR = (120, 150, 205)
+HAND_HALF_AXES_M = (0.045, 0.07)
+HAND_PERIOD_S = 6.0  # one sweep across the table and back
 ZONE_FILL_ALPHA = 0.40
 ZONE_BORDER_M = 0.004
 _NOISE_BANK = 4
@@ -229,8 +232,11 @@ class _Canvas:
             self.paste_square(img, src, span, cx, cy, math.pi / 2)
         return img
 
-    def draw(self, state: WorldState, boxes: list[Box] | None = None) -> np.ndarray:
-        """The frame of ``state``; the pixel boxes of moving things are appended to ``boxes``."""
+    def draw(
+        self, state: WorldState, boxes: list[Box] | None = None, hand: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The frame of ``state``, with the ``hand`` polygon (table metres) over it; the pixel
+        boxes of moving things are appended to ``boxes``."""
         from lfdc.dsl.vocab import PALETTE_BGR
 
         img = self.background(state.zones).copy()
@@ -267,6 +273,8 @@ class _Canvas:
             )
             src, span = self.marker_source(int(rid), marker, min(size - 0.003, marker * 1.22))
             self.paste_square(img, src, span, x, y, th)
+        if hand is not None:
+            boxes.append(self.poly(img, hand, SKIN_BGR))
         return img
 
 
@@ -296,6 +304,13 @@ class OverheadCamera:
         self._canvas = _Canvas(self._h, self.size, table, camera.dictionary)
         self._small: dict[tuple[int, int], _Canvas] = {}
         self._rng = np.random.default_rng([self.seed, 11])
+        self._hand: tuple[np.ndarray, np.ndarray, float, float] | None = None
+        if fx.hand_occluder:  # its own stream: the other effects stay as they were
+            hand_rng = np.random.default_rng([self.seed, 13])
+            centre = np.array([table.width_m, table.height_m]) * hand_rng.uniform(0.35, 0.65, 2)
+            ang = hand_rng.uniform(-math.pi, math.pi)
+            direction = np.array([math.cos(ang), math.sin(ang)])
+            self._hand = (centre, direction, 0.3, float(hand_rng.uniform(0, 2 * math.pi)))
         w, h = self.size
         self._gain: np.ndarray | None = None
         if fx.lighting_gradient > 0:
@@ -330,7 +345,20 @@ class OverheadCamera:
 
     def render_clean(self, state: WorldState) -> np.ndarray:
         """The frame with geometry only: no light gradient, blur or noise."""
-        return self._canvas.draw(state)
+        return self._canvas.draw(state, hand=self._hand_at(state.time_s))
+
+    def _hand_at(self, t: float) -> np.ndarray | None:
+        """The hand occluder's outline (table metres) at time ``t``, or None without one."""
+        if self._hand is None:
+            return None
+        centre, direction, reach, phase = self._hand
+        c = centre + direction * reach * math.sin(2 * math.pi * t / HAND_PERIOD_S + phase)
+        k = np.linspace(0.0, 2.0 * math.pi, 32, endpoint=False)
+        a, b = HAND_HALF_AXES_M
+        local = np.column_stack([a * np.cos(k), b * np.sin(k)])
+        turn = math.atan2(direction[1], direction[0])  # the fingers point along the sweep
+        rot = np.array([[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]])
+        return local @ rot.T + c
 
     def render(self, state: WorldState) -> np.ndarray:
         """One (H, W, 3) uint8 BGR frame with the camera effects applied.
@@ -339,7 +367,7 @@ class OverheadCamera:
         only around the things that move; the result equals processing the whole frame.
         """
         boxes: list[Box] = []
-        img = self._canvas.draw(state, boxes)
+        img = self._canvas.draw(state, boxes, self._hand_at(state.time_s))
         if self._gain is not None or self._ksize:
             out = self._effects_background(state).copy()
             r = self._ksize // 2
@@ -377,7 +405,8 @@ class OverheadCamera:
     def render_reference(self, state: WorldState) -> np.ndarray:
         """Effects applied to the whole frame: the slow path :meth:`render` must equal."""
         w, h = self.size
-        return self._add_noise(self._light_and_blur(self._canvas.draw(state), (0, 0, w, h)))
+        frame = self._canvas.draw(state, hand=self._hand_at(state.time_s))
+        return self._add_noise(self._light_and_blur(frame, (0, 0, w, h)))
 
     def _add_noise(self, img: np.ndarray) -> np.ndarray:
         if not self._noise:

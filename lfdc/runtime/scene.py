@@ -89,12 +89,21 @@ class EffectsSpec(StrictModel):
     lighting_gradient: Annotated[float, Field(ge=0, le=0.8)] = 0.0
     # Largest displacement (px) of an image corner by the perspective warp of a slight tilt.
     tilt_px: Annotated[float, Field(ge=0, le=30)] = 0.0
+    # A hand (a 9 x 14 cm skin-coloured ellipse) sweeping to and fro across the table above
+    # everything, covering robots and objects as it passes.
+    hand_occluder: bool = False
 
     @classmethod
-    def strong(cls, seed: int) -> EffectsSpec:
-        """A poor camera: the "heavy effects" of the compiler benchmark and of training."""
+    def strong(cls, seed: int, hand: bool = False) -> EffectsSpec:
+        """A poor camera: the "heavy effects" of the compiler benchmark (with ``hand``) and
+        of the classifier's training demos."""
         return cls(
-            seed=seed, noise_sigma=8.0, blur_sigma_px=1.2, lighting_gradient=0.4, tilt_px=4.0
+            seed=seed,
+            noise_sigma=8.0,
+            blur_sigma_px=1.2,
+            lighting_gradient=0.4,
+            tilt_px=4.0,
+            hand_occluder=hand,
         )
 
 

@@ -104,3 +104,30 @@ def test_local_effects_equal_whole_frame_effects(setup: tuple[World, OverheadCam
     b = OverheadCamera(scene.camera, scene.table, seed=3)
     state = world.state()
     assert np.array_equal(a.render(state), b.render_reference(state))
+
+
+def test_hand_occluder_is_seeded_covers_the_scene_and_keeps_the_fast_path(
+    setup: tuple[World, OverheadCamera],
+) -> None:
+    from dataclasses import replace
+
+    from lfdc.runtime.scene import EffectsSpec
+
+    world, plain = setup
+    spec = world.scene.camera.model_copy(update={"effects": EffectsSpec.strong(5, hand=True)})
+    cam, again = OverheadCamera(spec, world.scene.table), OverheadCamera(spec, world.scene.table)
+    without = OverheadCamera(
+        spec.model_copy(update={"effects": EffectsSpec.strong(5)}), world.scene.table
+    )
+    state = world.state()
+    frame = cam.render(state)
+    assert np.array_equal(frame, again.render(state))  # seeded
+    assert np.array_equal(OverheadCamera(spec, world.scene.table).render_reference(state), frame)
+    # The hand is a 9 x 14 cm patch of skin colour that the same camera without it lacks.
+    diff = np.abs(frame.astype(int) - without.render(state).astype(int)).max(axis=2) > 40
+    area_m2 = diff.sum() / cam.px_per_m**2
+    assert 0.5 * math.pi * 0.045 * 0.07 < area_m2 < 1.2 * math.pi * 0.045 * 0.07
+    # It sweeps: a few seconds later it is somewhere else.
+    later = replace(state, time_s=state.time_s + 1.5)
+    assert not np.array_equal(cam.render_clean(later), cam.render_clean(state))
+    assert plain.spec.effects.hand_occluder is False
