@@ -84,7 +84,8 @@ def _outlined(
 def write_debug_video(
     result: CompileResult, video: str | os.PathLike[str], path: str | os.PathLike[str]
 ) -> Path:
-    """The demo with robot ids, headings, object tracks, current skills and keypoints drawn on."""
+    """The demo with robot ids, headings, object tracks (hollow and marked while an occluder
+    hides them), current skills and keypoints drawn on."""
     import cv2
 
     from lfdc.compiler.vision.video import VideoReader
@@ -113,10 +114,12 @@ def write_debug_video(
                     break
                 for obj in tracks.objects:
                     if obj.valid[f]:
-                        cv2.circle(frame, px(obj.x[f], obj.y[f]), 4, (255, 255, 255), -1)
+                        # Hollow: held or bridged under an occluder, not seen.
+                        fill = 1 if obj.occluded[f] else -1
+                        cv2.circle(frame, px(obj.x[f], obj.y[f]), 4, (255, 255, 255), fill)
                         cv2.putText(
                             frame,
-                            f"{obj.kind[:4]}{obj.track_id}",
+                            f"{obj.kind[:4]}{obj.track_id}{' hidden' if obj.occluded[f] else ''}",
                             px(obj.x[f] + 0.01, obj.y[f]),
                             cv2.FONT_HERSHEY_SIMPLEX,
                             0.35,

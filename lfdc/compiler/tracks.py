@@ -23,6 +23,7 @@ FORMAT = "lfdc.tracks"
 FORMAT_VERSION = 1
 
 ObjectKind = Literal["object", "zone", "intruder", "leader"]
+OBJECT_SERIES = ("x", "y", "theta", "observed", "partial", "valid", "occluded")
 
 
 def _f64(a: Any, n: int, name: str) -> np.ndarray:
@@ -75,8 +76,10 @@ class ObjectTrack:
     in [-pi/4, pi/4), so an axis-aligned zone reads (x extent, y extent). A zone's size is
     its pale fill's plus the profile's ``zones.border_m`` (a painted outline) each side.
     ``partial``: seen only in part
-    (a hand or a robot covers it); its position then leans on the motion filter. Zones are
-    static: one position, repeated in every frame, all valid.
+    (a hand or a robot covers it); its position then leans on the motion filter.
+    ``occluded``: not seen, or seen in part, because an occluder (a hand) covered it; such
+    frames are held or bridged and stay valid however long the hide. Zones are static: one
+    position, repeated in every frame, all valid.
     """
 
     track_id: int
@@ -91,12 +94,15 @@ class ObjectTrack:
     observed: np.ndarray
     partial: np.ndarray
     valid: np.ndarray
+    occluded: np.ndarray | None = None  # None: never (all False)
 
     def __post_init__(self) -> None:
         n = len(np.asarray(self.x))
         for name in ("x", "y", "theta"):
             object.__setattr__(self, name, _f64(getattr(self, name), n, name))
-        for name in ("observed", "partial", "valid"):
+        if self.occluded is None:
+            object.__setattr__(self, "occluded", np.zeros(n, dtype=bool))
+        for name in ("observed", "partial", "valid", "occluded"):
             object.__setattr__(self, name, _bool(getattr(self, name), n, name))
         object.__setattr__(self, "size_m", (float(self.size_m[0]), float(self.size_m[1])))
 
@@ -111,10 +117,14 @@ class FrameQuality:
     objects_observed: np.ndarray  # int (fully visible)
     objects_partial: np.ndarray  # int (partly hidden)
     tracks_missing: np.ndarray  # int: live tracks with no detection in this frame
+    # int: table cells (OccluderSpec.cell_m square) an occluder covers; None: none anywhere
+    occluder_cells: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(np.asarray(self.full_search))
         object.__setattr__(self, "full_search", _bool(self.full_search, n, "full_search"))
+        if self.occluder_cells is None:
+            object.__setattr__(self, "occluder_cells", np.zeros(n, dtype=np.int32))
         for name in FrameQuality.names()[1:]:
             arr = np.asarray(getattr(self, name), dtype=np.int32)
             if arr.shape != (n,):
@@ -206,7 +216,7 @@ class Tracks:
                     "symmetry_rad": o.symmetry_rad,
                 }
             )
-            for name in ("x", "y", "theta", "observed", "partial", "valid"):
+            for name in OBJECT_SERIES:
                 arrays[f"object{i}/{name}"] = getattr(o, name)
         header = {
             "format": FORMAT,
@@ -268,10 +278,8 @@ class Tracks:
                     shape=o["shape"],
                     size_m=tuple(o["size_m"]),
                     symmetry_rad=float(o["symmetry_rad"]),
-                    **{
-                        n: arrays[f"object{i}/{n}"]
-                        for n in ("x", "y", "theta", "observed", "partial", "valid")
-                    },
+                    # Archives from before occluders lack that series: None reads all False.
+                    **{n: arrays.get(f"object{i}/{n}") for n in OBJECT_SERIES},
                 )
                 for i, o in enumerate(header["objects"])
             )

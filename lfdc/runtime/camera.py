@@ -345,10 +345,11 @@ class OverheadCamera:
 
     def render_clean(self, state: WorldState) -> np.ndarray:
         """The frame with geometry only: no light gradient, blur or noise."""
-        return self._canvas.draw(state, hand=self._hand_at(state.time_s))
+        return self._canvas.draw(state, hand=self.hand_outline(state.time_s))
 
-    def _hand_at(self, t: float) -> np.ndarray | None:
-        """The hand occluder's outline (table metres) at time ``t``, or None without one."""
+    def hand_outline(self, t: float) -> np.ndarray | None:
+        """The hand occluder's outline (table metres) at time ``t``, or None without one
+        (public: the truth a test of the occluder detector checks against)."""
         if self._hand is None:
             return None
         centre, direction, reach, phase = self._hand
@@ -367,7 +368,7 @@ class OverheadCamera:
         only around the things that move; the result equals processing the whole frame.
         """
         boxes: list[Box] = []
-        img = self._canvas.draw(state, boxes, self._hand_at(state.time_s))
+        img = self._canvas.draw(state, boxes, self.hand_outline(state.time_s))
         if self._gain is not None or self._ksize:
             out = self._effects_background(state).copy()
             r = self._ksize // 2
@@ -405,7 +406,7 @@ class OverheadCamera:
     def render_reference(self, state: WorldState) -> np.ndarray:
         """Effects applied to the whole frame: the slow path :meth:`render` must equal."""
         w, h = self.size
-        frame = self._canvas.draw(state, hand=self._hand_at(state.time_s))
+        frame = self._canvas.draw(state, hand=self.hand_outline(state.time_s))
         return self._add_noise(self._light_and_blur(frame, (0, 0, w, h)))
 
     def _add_noise(self, img: np.ndarray) -> np.ndarray:

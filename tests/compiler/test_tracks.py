@@ -30,6 +30,7 @@ def _tracks(n: int = 12) -> Tracks:
         obs,
         ~obs,
         np.ones(n, bool),
+        ~obs & (np.arange(n) % 2 == 0),
     )
     q = FrameQuality(
         np.ones(n, bool),
@@ -38,6 +39,7 @@ def _tracks(n: int = 12) -> Tracks:
         np.ones(n, int),
         np.zeros(n, int),
         np.zeros(n, int),
+        np.arange(n),
     )
     return Tracks(
         "demo.mp4",
@@ -72,8 +74,20 @@ def test_roundtrip(tmp_path: Path) -> None:
                 getattr(a, name), getattr(b, name), equal_nan=name in ("x", "y", "theta")
             )
     assert back.objects[0].size_m == (0.05, 0.05) and back.robot(3).robot_id == 3
+    assert np.array_equal(back.objects[0].occluded, t.objects[0].occluded)
     assert np.array_equal(back.quality.corners_seen, t.quality.corners_seen)
+    assert np.array_equal(back.quality.occluder_cells, t.quality.occluder_cells)
     assert not list(tmp_path.glob(".*.tmp")), "atomic write leaves no temp file"
+
+
+def test_archives_from_before_occluders_still_load(tmp_path: Path) -> None:
+    """Version-1 archives without the occluder series read as 'never occluded'."""
+    path = _tracks().save(tmp_path / "demo.tracks.npz")
+    with np.load(path) as z:
+        arrays = {k: z[k] for k in z.files if "occlu" not in k}
+    np.savez_compressed(path, **arrays)
+    back = Tracks.load(path)
+    assert not back.objects[0].occluded.any() and not back.quality.occluder_cells.any()
 
 
 def test_arrays_are_frozen() -> None:

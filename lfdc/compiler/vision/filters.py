@@ -65,13 +65,16 @@ def bridge_gaps(
     max_gap: int,
     static_tol_m: float,
     theta_period: float = 2 * math.pi,
+    excused: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Fill interior gaps in place by linear interpolation; returns the new valid mask.
+    """Fill interior gaps in place by interpolation; returns the new valid mask.
 
     A gap is bridged when it is at most ``max_gap`` frames long, or when the thing is at
     the same place (within ``static_tol_m``) before and after it: a box hidden under a hand
-    for two seconds has not moved. ``theta`` is interpolated along the shorter way round
-    its ``theta_period``. Leading and trailing gaps stay invalid (never extrapolate).
+    for two seconds has not moved. Frames marked ``excused`` (something was seen covering
+    it) do not count towards a gap's length. ``theta`` is interpolated along the shorter
+    way round its ``theta_period``. Leading and trailing gaps stay invalid (never
+    extrapolate).
     """
     valid = have.copy()
     idx = np.flatnonzero(have)
@@ -82,31 +85,50 @@ def bridge_gaps(
         if gap <= 0:
             continue
         moved = math.hypot(x[b] - x[a], y[b] - y[a])
-        if gap > max_gap and moved > static_tol_m:
+        unexplained = gap if excused is None else gap - int(excused[a + 1 : b].sum())
+        if unexplained > max_gap and moved > static_tol_m:
             continue
         t = np.arange(1, gap + 1) / (gap + 1)
         span = float(b - a)
+        # Cubic Hermite with end rates measured over a few frames either side: a robot on
+        # an arc stays on it (and keeps turning) through a one-second hide; without them,
+        # the chord.
         for arr in (x, y):
-            # Cubic Hermite with end velocities measured over a few frames either side:
-            # a robot on an arc stays on it through a one-second hide; without them, linear.
-            va, vb = _end_velocity(arr, have, a, -1), _end_velocity(arr, have, b, +1)
-            chord = (arr[b] - arr[a]) / span
-            va = chord if va is None else va
-            vb = chord if vb is None else vb
-            h00, h10 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t
-            h01, h11 = -2 * t**3 + 3 * t**2, t**3 - t**2
-            arr[a + 1 : b] = h00 * arr[a] + h10 * span * va + h01 * arr[b] + h11 * span * vb
+            arr[a + 1 : b] = _hermite(
+                arr[a], arr[b], _end_rate(arr, have, a, -1), _end_rate(arr, have, b, +1), span, t
+            )
         if math.isfinite(theta[a]) and math.isfinite(theta[b]):
             tb = unwrap_to(theta[b], theta[a], theta_period)
-            theta[a + 1 : b] = theta[a] + (tb - theta[a]) * t
+            wa = _end_rate(theta, have, a, -1, theta_period)
+            wb = _end_rate(theta, have, b, +1, theta_period)
+            theta[a + 1 : b] = _hermite(theta[a], tb, wa, wb, span, t)
         valid[a + 1 : b] = True
     return valid
 
 
-def _end_velocity(
-    arr: np.ndarray, have: np.ndarray, at: int, direction: int, baseline: int = 6
+def _hermite(
+    pa: float, pb: float, va: float | None, vb: float | None, span: float, t: np.ndarray
+) -> np.ndarray:
+    """Cubic Hermite from ``pa`` to ``pb`` over ``span`` frames at fractions ``t``; a
+    missing end rate (per frame) is the chord's."""
+    chord = (pb - pa) / span
+    va = chord if va is None else va
+    vb = chord if vb is None else vb
+    h00, h10 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t
+    h01, h11 = -2 * t**3 + 3 * t**2, t**3 - t**2
+    return h00 * pa + h10 * span * va + h01 * pb + h11 * span * vb
+
+
+def _end_rate(
+    arr: np.ndarray,
+    have: np.ndarray,
+    at: int,
+    direction: int,
+    period: float | None = None,
+    baseline: int = 6,
 ) -> float | None:
-    """Per-frame velocity at the gap end ``at`` from the frame ``baseline`` further out, if seen."""
+    """Per-frame rate at the gap end ``at`` from the frame ``baseline`` further out, if every
+    frame between was seen; an angle's difference is taken the short way round ``period``."""
     other = at + direction * baseline
     if (
         not 0 <= other < len(arr)
@@ -114,7 +136,12 @@ def _end_velocity(
         or not have[at + direction * np.arange(1, baseline)].all()
     ):
         return None
-    return float((arr[at] - arr[other]) / (at - other))
+    diff = float(arr[at] - arr[other])
+    if not math.isfinite(diff):
+        return None
+    if period is not None:
+        diff = (diff + period / 2) % period - period / 2
+    return diff / (at - other)
 
 
 def smooth_runs(theta: np.ndarray, have: np.ndarray, window: int) -> None:

@@ -6,7 +6,8 @@ table map; the second tracks every frame. Markers are searched in the whole fram
 ``full_search_every`` frames and whenever a robot goes missing, and otherwise only in small
 windows around each robot's predicted position (the cost of ArUco detection grows with the
 area searched). Objects are found on a half-resolution HSV image, while a second thread
-searches the frame's markers; a third decodes ahead.
+searches the frame's markers; a third decodes ahead. Each frame is also judged for
+occluders (a hand), which explain objects and robots that vanish under them.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from lfdc.compiler.vision.homography import (
     normalise,
 )
 from lfdc.compiler.vision.objects import ColourShapeDetector, Detector
+from lfdc.compiler.vision.occluders import OccluderMap
 from lfdc.compiler.vision.profile import CameraProfile, default_profile
 from lfdc.compiler.vision.tracker import ObjectTracker, RobotTracker
 from lfdc.compiler.vision.video import VideoReader
@@ -115,7 +117,10 @@ def track_video(
         robots = RobotTracker(profile.robots.id_min, profile.robots.id_max, fps)
         objects = ObjectTracker(spec, fps)
         zones = ZoneAccumulator()
-        q: dict[str, list] = {k: [] for k in FrameQuality.names()}
+        occluders = OccluderMap(
+            spec.occluders, (profile.table.width_m, profile.table.height_m), table
+        )
+        q: dict[str, list] = {k: [] for k in FrameQuality.names() if k != "occluder_cells"}
         half_px = _robot_window_half_px(h, profile, spec.roi_margin_px)
         corner_rois: list[tuple[int, int, int, int]] = []
         need_full = True
@@ -150,7 +155,8 @@ def track_video(
             for d in dets:
                 if d.kind == "zone":
                     zones.add(d)
-            n_full, n_part, n_missed = objects.update(n, obj_dets)
+            occluders.update(n, frame, h, robots.positions(n))
+            n_full, n_part, n_missed = objects.update(n, obj_dets, occluders)
             q["full_search"].append(full)
             q["corners_seen"].append(fitter.corners_seen(found) if full or per_frame else -1)
             q["robots_observed"].append(seen)
@@ -160,14 +166,15 @@ def track_video(
             n += 1
             if progress is not None:
                 progress(n, max(total, n))
-    robot_tracks = robots.finish(n, spec)
+    zone_tracks = zones.finish(n, 0, zone_frames)
+    occluders.finish(zone_tracks)
+    robot_tracks = robots.finish(n, spec, occluders)
     if not robot_tracks:
         ids = f"{profile.robots.id_min}..{profile.robots.id_max}"
         raise VisionError(
             f"{video_path}: no robot markers (ids {ids}, {profile.aruco.dictionary}) tracked in {n} frames"
         )
-    zone_tracks = zones.finish(n, 0, zone_frames)
-    object_tracks = objects.finish(n, table, tuple(zone_tracks))
+    object_tracks = objects.finish(n, table, tuple(zone_tracks), occluders)
     zone_tracks = [replace(z, track_id=len(object_tracks) + k) for k, z in enumerate(zone_tracks)]
     return Tracks(
         source=str(video_path),
@@ -178,7 +185,9 @@ def track_video(
         homography=h,
         robots=tuple(robot_tracks),
         objects=tuple(object_tracks) + tuple(zone_tracks),
-        quality=FrameQuality(**{k: np.asarray(v) for k, v in q.items()}),
+        quality=FrameQuality(
+            **{k: np.asarray(v) for k, v in q.items()}, occluder_cells=occluders.cells(n)
+        ),
         profile_name=profile.name,
         meta={
             "lfdc_version": lfdc.__version__,

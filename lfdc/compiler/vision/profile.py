@@ -177,6 +177,23 @@ class HomographySpec(StrictModel):
     max_reprojection_px: float = Field(3.0, gt=0.0)
 
 
+class OccluderSpec(StrictModel):
+    """Large untracked things in front of the table (a hand): objects they cover are held.
+
+    See :mod:`lfdc.compiler.vision.occluders`. ``min_chroma``: distance in chromaticity
+    (r, g, b over their sum) from the table's colour that makes a cell foreign;
+    ``min_area_m2``: the smallest occluder (a hand is ~0.01 m2); ``edge_m``: the rim of the
+    table left out (its frame); ``robot_clear_m``: around each robot's marker, its body.
+    """
+
+    enabled: bool = True
+    cell_m: float = Field(0.01, gt=0.0)
+    min_chroma: float = Field(0.05, gt=0.0)
+    min_area_m2: float = Field(0.004, gt=0.0)
+    edge_m: float = Field(0.02, ge=0.0)
+    robot_clear_m: float = Field(0.035, ge=0.0)
+
+
 class TrackingSpec(StrictModel):
     """Tracker settings: search strategy, gating, dropout bridging."""
 
@@ -199,6 +216,7 @@ class TrackingSpec(StrictModel):
     heading_smoothing_frames: int = Field(9, ge=0)
     # Zones are static: look for them on every n-th frame only.
     zone_every: int = Field(10, ge=1)
+    occluders: OccluderSpec = OccluderSpec()
 
 
 class CameraProfile(StrictModel):

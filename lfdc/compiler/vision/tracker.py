@@ -5,7 +5,9 @@ jumps (a misread id) and predicts where to look next. Objects of one colour look
 each frame's detections are assigned to the predicted tracks with the Hungarian method
 (``scipy.optimize.linear_sum_assignment``) on table distance, gated; a track survives
 missed frames on its prediction, and tracks that end and restart at the same place are
-joined afterwards. Short dropouts are bridged by interpolation (the video is offline).
+joined afterwards. Short dropouts are bridged by interpolation (the video is offline),
+and so are dropouts of any length that an occluder (a hand, see
+:mod:`~lfdc.compiler.vision.occluders`) explains: a hidden object has not left.
 """
 
 from __future__ import annotations
@@ -26,11 +28,14 @@ from lfdc.compiler.vision.filters import (
 )
 from lfdc.compiler.vision.homography import apply_homography
 from lfdc.compiler.vision.objects import ObjectDetection
+from lfdc.compiler.vision.occluders import OccluderMap
 from lfdc.compiler.vision.profile import ObjectProfile, TrackingSpec
 
 # Measurement noise of a fully visible object centre, and of a partly hidden one.
 _SIGMA_FULL_M = 0.001
 _SIGMA_PARTIAL_M = 0.01
+_TOUCH_M = 0.02  # an occluder this close to an object's corner may be over it
+_HELD_AREA_RATIO = 0.95
 MIN_CLEAR_SIGHTINGS = 5  # fewer clear of every outline: judge from all
 _BIG = 1e6
 
@@ -138,8 +143,15 @@ class RobotTracker:
                 out.append((x0, y0, x1, y1))
         return out
 
-    def finish(self, n: int, spec: TrackingSpec) -> list[RobotTrack]:
-        """Per-robot tracks over ``n`` frames, short dropouts bridged."""
+    def positions(self, frame: int) -> list[tuple[float, float]]:
+        """Table positions of the robots seen in the last few frames up to ``frame``."""
+        return [(x, y) for f, x, y in self._last_tab.values() if frame - f <= self.window_frames]
+
+    def finish(
+        self, n: int, spec: TrackingSpec, occluders: OccluderMap | None = None
+    ) -> list[RobotTrack]:
+        """Per-robot tracks over ``n`` frames, short dropouts (and hides under an
+        occluder) bridged."""
         out = []
         for rid in sorted(self.rows):
             rows = self.rows[rid]
@@ -150,7 +162,8 @@ class RobotTracker:
             for f, (a, b, c) in rows.items():
                 x[f], y[f], th[f], obs[f] = a, b, c, True
             smooth_runs(th, obs, spec.heading_smoothing_frames)
-            valid = bridge_gaps(x, y, th, obs, spec.max_gap_frames, 0.0)
+            covered = _covered(occluders, x, y, obs, spec.occluders.robot_clear_m)
+            valid = bridge_gaps(x, y, th, obs, spec.max_gap_frames, 0.0, excused=covered)
             out.append(RobotTrack(rid, x, y, wrap_angle(th), obs, valid))
         return out
 
@@ -175,6 +188,10 @@ class _Track:
     def typical_area(self) -> float:
         return float(np.median(self.areas[-30:])) if self.areas else 0.0
 
+    def reach_m(self) -> float:
+        """Centre to corner of a square of the track's usual area (2 cm before any)."""
+        return 0.71 * math.sqrt(self.typical_area()) if self.areas else 0.02
+
 
 class ObjectTracker:
     """Hungarian assignment of object detections to Kalman-predicted tracks, per colour."""
@@ -186,34 +203,56 @@ class ObjectTracker:
         self.done: list[_Track] = []
         self._next_id = 0
 
-    def update(self, frame: int, dets: list[ObjectDetection]) -> tuple[int, int, int]:
-        """Assign one frame's object detections; returns (full, partial, live tracks missed)."""
+    def update(
+        self, frame: int, dets: list[ObjectDetection], occluders: OccluderMap | None = None
+    ) -> tuple[int, int, int]:
+        """Assign one frame's object detections; returns (full, partial, live tracks missed).
+
+        A track an occluder touches in this frame (``occluders.current``) is held: a partial
+        detection does not move its filter (the visible part's centre slides as a hand
+        sweeps over it), and missing it costs it nothing.
+        """
         for t in self.live:
             t.kf.predict()
+        held = [
+            occluders is not None and occluders.covers(None, *t.kf.position, t.reach_m() + _TOUCH_M)
+            for t in self.live
+        ]
         pairs: list[tuple[int, int]] = []
+        cost = np.full((len(self.live), len(dets)), _BIG)
+        gate = np.full(len(self.live), self.spec.gate_m)
         if self.live and dets:
-            cost = np.full((len(self.live), len(dets)), _BIG)
             for i, t in enumerate(self.live):
                 px, py = t.kf.position
                 for j, d in enumerate(dets):
                     if d.colour == t.colour:
                         cost[i, j] = math.hypot(d.x - px, d.y - py)
+                if held[i]:  # what shows of it may be any part of its footprint
+                    gate[i] += t.reach_m()
             rows, cols = linear_sum_assignment(cost)
-            pairs = [
-                (i, j) for i, j in zip(rows, cols, strict=True) if cost[i, j] <= self.spec.gate_m
-            ]
+            pairs = [(i, j) for i, j in zip(rows, cols, strict=True) if cost[i, j] <= gate[i]]
         used_t, used_d = {i for i, _ in pairs}, {j for _, j in pairs}
         full = partial = 0
         for i, j in pairs:
-            is_partial = self._apply(self.live[i], frame, dets[j])
+            is_partial = self._apply(self.live[i], frame, dets[j], hold=held[i])
             partial += is_partial
             full += not is_partial
+        # A piece of an object half under an occluder is not a new object.
+        for j, d in enumerate(dets):
+            if j not in used_d and any(
+                h and t.colour == d.colour and cost[i, j] <= gate[i]
+                for i, (t, h) in enumerate(zip(self.live, held, strict=True))
+            ):
+                used_d.add(j)
         missed = 0
         keep: list[_Track] = []
         for i, t in enumerate(self.live):
             if i not in used_t:
-                t.missed += 1
                 confirmed = t.hits >= 3
+                if held[i]:  # under the occluder: where it was, not where it was heading
+                    t.kf.state[2:] = 0.0
+                else:
+                    t.missed += 1
                 missed += confirmed
                 if (confirmed and t.missed > self.spec.max_missed_frames) or (
                     not confirmed and t.missed > 2
@@ -232,16 +271,21 @@ class ObjectTracker:
                 self.live.append(t)
         return full, partial, missed
 
-    def _apply(self, t: _Track, frame: int, d: ObjectDetection, new: bool = False) -> bool:
+    def _apply(
+        self, t: _Track, frame: int, d: ObjectDetection, new: bool = False, hold: bool = False
+    ) -> bool:
         typical = t.typical_area()
-        shrunk = typical > 0 and d.area_m2 < self.spec.partial_area_ratio * typical
+        # Beside an occluder, a smaller notch already says it is partly under it.
+        ratio = _HELD_AREA_RATIO if hold else self.spec.partial_area_ratio
+        shrunk = typical > 0 and d.area_m2 < ratio * typical
         # No template fits but nothing is missing: something of its colour joined the
         # outline (the painted border of the zone it is pushed into). The centre stands;
         # the outline, so shape and size, is not its own.
         merged = d.shape == "unknown" and typical > 0 and not shrunk
         is_partial = shrunk or (d.shape == "unknown" and not merged)
         if not new:
-            t.kf.update(d.x, d.y, _SIGMA_PARTIAL_M if is_partial else _SIGMA_FULL_M)
+            if not (is_partial and hold):
+                t.kf.update(d.x, d.y, _SIGMA_PARTIAL_M if is_partial else _SIGMA_FULL_M)
             t.hits += 1
             t.missed = 0
         theta = d.theta
@@ -269,10 +313,17 @@ class ObjectTracker:
         return is_partial
 
     def finish(
-        self, n: int, table: ObjectProfile, zones: tuple[ObjectTrack, ...] = ()
+        self,
+        n: int,
+        table: ObjectProfile,
+        zones: tuple[ObjectTrack, ...] = (),
+        occluders: OccluderMap | None = None,
     ) -> list[ObjectTrack]:
         """Per-object tracks: rejoined across long hides, short dropouts bridged; shape and
-        size judged from sightings clear of the ``zones``' outlines of the object's colour."""
+        size judged from sightings clear of the ``zones``' outlines of the object's colour.
+
+        Frames an occluder covers do not count towards a gap's length, and an object
+        hidden by one at the start or end of its track is held where it was seen."""
         tracks = sorted(
             (
                 t
@@ -301,15 +352,20 @@ class ObjectTracker:
             shape, size = _shape_and_size(t, zones)
             symmetry = _resolve_mark(th, t)
             period = symmetry if symmetry > 0 else 2 * math.pi
+            clean = obs & ~redo
+            reach = max(size) / 2 if all(map(math.isfinite, size)) else table.min_side_m
+            covered = _covered(occluders, x, y, clean, reach)
             valid = bridge_gaps(
                 x,
                 y,
                 th,
-                obs & ~redo,
+                clean,
                 self.spec.max_gap_frames,
                 self.spec.static_gap_tolerance_m,
                 period,
+                excused=covered,
             )
+            _hold_ends(x, y, th, valid, covered, redo)
             keep = redo & ~valid
             x[keep], y[keep], th[keep] = kx[keep], ky[keep], kth[keep]
             valid |= redo
@@ -328,9 +384,53 @@ class ObjectTracker:
                     obs,
                     part,
                     valid,
+                    covered & valid,
                 )
             )
         return out
+
+
+def _covered(
+    occluders: OccluderMap | None, x: np.ndarray, y: np.ndarray, clean: np.ndarray, reach_m: float
+) -> np.ndarray:
+    """Frames, not cleanly seen, where an occluder comes within ``reach_m`` of where the
+    thing was last or is next cleanly seen."""
+    out = np.zeros(len(clean), dtype=bool)
+    seen = np.flatnonzero(clean)
+    if occluders is None or not occluders.masks or not seen.size:
+        return out
+    for f in occluders.frames():
+        if f >= len(clean) or clean[f]:
+            continue
+        k = int(np.searchsorted(seen, f))
+        near = [seen[i] for i in (k - 1, k) if 0 <= i < len(seen)]
+        out[f] = any(occluders.covers(int(f), x[r], y[r], reach_m) for r in near)
+    return out
+
+
+def _hold_ends(
+    x: np.ndarray,
+    y: np.ndarray,
+    theta: np.ndarray,
+    valid: np.ndarray,
+    covered: np.ndarray,
+    partial: np.ndarray,
+) -> None:
+    """Hold a track's first and last valid pose, in place, over the hidden or partly hidden
+    frames just before and after it when an occluder covered any of them: an object under
+    a hand stays put (the filter's estimate would follow the visible part's centre)."""
+    idx = np.flatnonzero(valid)
+    if not idx.size:
+        return
+    for end, step in ((int(idx[0]), -1), (int(idx[-1]), 1)):
+        f = end + step
+        run = []
+        while 0 <= f < len(valid) and not valid[f] and (covered[f] or partial[f]):
+            run.append(f)
+            f += step
+        if run and covered[run].any():
+            x[run], y[run], theta[run] = x[end], y[end], theta[end]
+            valid[run] = True
 
 
 def _shape_and_size(t: _Track, zones: tuple[ObjectTrack, ...]) -> tuple[str, tuple[float, float]]:

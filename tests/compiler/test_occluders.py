@@ -1,0 +1,138 @@
+"""Occluders: a hand over the table is found where it is, and what it hides is held."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from lfdc.compiler.vision import default_profile, track_video
+from lfdc.compiler.vision.filters import bridge_gaps
+from lfdc.compiler.vision.occluders import OccluderMap
+from lfdc.compiler.vision.synthetic import (
+    Effects,
+    Renderer,
+    SynthObject,
+    SynthScene,
+    write_video,
+)
+from lfdc.runtime.camera import OverheadCamera
+from lfdc.runtime.scene import EffectsSpec, generate_scene
+from lfdc.runtime.world import World
+
+FPS = 30.0
+
+
+def _occluders_of(scene, effects: EffectsSpec, frames: int) -> tuple[OccluderMap, OverheadCamera]:
+    """Film a still world for ``frames`` frames through the simulator's camera."""
+    world = World(scene)
+    camera = OverheadCamera(scene.camera.model_copy(update={"effects": effects}), scene.table)
+    profile = default_profile()
+    occ = OccluderMap(
+        profile.tracking.occluders,
+        (scene.table.width_m, scene.table.height_m),
+        profile.object_profile(),
+    )
+    to_table = np.linalg.inv(camera.homography_table_to_pixel)
+    state = world.state()
+    robots = [(float(x), float(y)) for x, y, _ in state.robot_poses]
+    for i in range(frames):
+        occ.update(i, camera.render(replace(state, time_s=i / FPS)), to_table, robots)
+    occ.finish()
+    return occ, camera
+
+
+def _cells_inside(occ: OccluderMap, outline_m: np.ndarray) -> np.ndarray:
+    """Grid cells whose centre lies inside a table-metre outline."""
+    mask = np.zeros((occ.rows, occ.cols), np.uint8)
+    pts = np.round(outline_m / occ.cell - 0.5).astype(np.int32)
+    cv2.fillPoly(mask, [pts], 1)
+    return mask > 0
+
+
+@pytest.mark.parametrize("task", ["colour_sorting", "object_transport"])
+def test_simulated_hand_is_found_where_it_is(task: str) -> None:
+    """The camera's hand, against its true outline: zones, objects and robots are not hands."""
+    scene = generate_scene(task, 11)
+    frames = 150  # five seconds: most of a sweep across the table and back
+    occ, camera = _occluders_of(scene, EffectsSpec.strong(11, hand=True), frames)
+    w, h = scene.table.width_m, scene.table.height_m
+    ious = []
+    for i in range(frames):
+        outline = camera.hand_outline(i / FPS)
+        assert outline is not None
+        on_table = (outline.min(axis=0) > 0.03).all() and (
+            outline.max(axis=0) < (w - 0.03, h - 0.03)
+        ).all()
+        if not on_table:
+            continue
+        truth = _cells_inside(occ, outline)
+        found = occ.masks.get(i, np.zeros_like(truth))
+        ious.append((truth & found).sum() / (truth | found).sum())
+    assert len(ious) > 30
+    assert np.median(ious) >= 0.7, f"median IoU {np.median(ious):.2f}"
+    assert min(ious) >= 0.4
+
+
+@pytest.mark.parametrize("task", ["colour_sorting", "object_transport"])
+def test_no_hand_no_occluder(task: str) -> None:
+    scene = generate_scene(task, 11)
+    occ, _ = _occluders_of(scene, EffectsSpec.strong(11), 60)
+    assert not occ.masks
+
+
+def _box_scene(hand: bool, n: int = 150) -> SynthScene:
+    """A box hidden for 2.5 s (75 frames, past the profile's 45-frame bridge) and found
+    5 cm further on: under a hand, or simply gone (drawn off the table) without one."""
+    x = np.full(n, 0.40)
+    x[105:] = 0.45  # it moved while hidden
+    if not hand:
+        x[30:105] = 5.0
+    box = SynthObject("yellow", "box", 0.05, x, np.full(n, 0.30), np.full(n, 0.2))
+    park = (-1.0, -1.0)  # off the image: no hand
+    path = [
+        park if not (hand and 26 <= i < 109) else (0.40 if i < 70 else 0.45, 0.30) for i in range(n)
+    ]
+    robots = {0: np.tile([0.15, 0.15, 0.0], (n, 1))}
+    return SynthScene(
+        n_frames=n,
+        robots=robots,
+        objects=[box],
+        effects=Effects(noise_sigma=3.0, blur_px=3, occluder=hand),
+        occluder_path=path,
+    )
+
+
+@pytest.mark.parametrize("hand", [True, False])
+def test_a_box_under_a_hand_is_held_and_a_gone_one_is_not(tmp_path: Path, hand: bool) -> None:
+    scene = _box_scene(hand)
+    video = write_video(tmp_path / "box.mp4", Renderer(scene, default_profile()).frames(), FPS)
+    tracks = track_video(video)
+    boxes = [o for o in tracks.objects if o.colour == "yellow"]
+    if not hand:
+        assert not tracks.quality.occluder_cells.any()
+        assert all(not b.valid[40:95].any() for b in boxes), "gone, so not tracked"
+        return
+    assert tracks.quality.occluder_cells[35:100].all()
+    (box,) = boxes  # one track through the hide, not one before and one after
+    assert box.valid.all()
+    assert box.occluded[35:100].all() and not box.observed[35:100].any()
+    truth_x = scene.objects[0].x
+    assert np.abs(box.x[:26] - truth_x[:26]).max() < 0.003
+    assert np.abs(box.x[112:] - truth_x[112:]).max() < 0.003
+
+
+def test_covered_frames_do_not_count_towards_a_gap() -> None:
+    n = 100
+    x = np.where(np.arange(n) < 50, 0.2, 0.3)
+    y, th = np.zeros(n), np.zeros(n)
+    have = np.ones(n, bool)
+    have[20:80] = False  # 60 frames, and it moved 10 cm
+    assert not bridge_gaps(x.copy(), y.copy(), th.copy(), have, 45, 0.01)[20:80].any()
+    excused = np.zeros(n, bool)
+    excused[30:70] = True  # 40 of them covered: 20 unexplained
+    valid = bridge_gaps(x.copy(), y.copy(), th.copy(), have, 45, 0.01, excused=excused)
+    assert valid.all()
