@@ -42,8 +42,12 @@ def smooth(values: np.ndarray, half_window: int) -> np.ndarray:
 
 
 def speed(x: np.ndarray, y: np.ndarray, fps: float, half_window: int = 3) -> np.ndarray:
-    """Speed (m/s) from positions smoothed over ``2 * half_window + 1`` frames."""
-    xs, ys = smooth(fill_gaps(x), half_window), smooth(fill_gaps(y), half_window)
+    """Speed (m/s) from positions smoothed over ``2 * half_window + 1`` frames, after a
+    5-frame median: a position off for a frame or two (the first frame of a noisy video)
+    is a glitch, not motion, while a ramp (motion starting) passes a median unchanged."""
+    xs, ys = (
+        smooth(median_filter(fill_gaps(v), size=5, mode="mirror"), half_window) for v in (x, y)
+    )
     return np.hypot(np.gradient(xs), np.gradient(ys)) * fps
 
 
@@ -82,6 +86,23 @@ def debounce(mask: np.ndarray, min_frames: int) -> np.ndarray:
             _, i = min(inner)
             out[starts[i] : ends[i]] = ~out[starts[i]]
             changed = True
+    return out
+
+
+def hold_through(mask: np.ndarray, unseen: np.ndarray) -> np.ndarray:
+    """``mask`` with each run of ``unseen`` frames set to the value on both sides of it,
+    when that is the same: what changes and changes back while an occluder hides the
+    object is the interpolation's doing, not the demonstration's. A run the value differs
+    across keeps its one change; a run at either end takes the value on its seen side."""
+    out = np.asarray(mask, dtype=bool).copy()
+    n = len(out)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], unseen.astype(np.int8), [0]])))
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        before = out[a - 1] if a > 0 else None
+        after = out[b] if b < n else None
+        side = [v for v in (before, after) if v is not None]
+        if side and all(v == side[0] for v in side):
+            out[a:b] = side[0]
     return out
 
 
@@ -258,8 +279,12 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
             oth[:, k] = fill_gaps(unwrap_nan(obj.theta, obj.symmetry_rad or 2 * math.pi))
         v = speed(obj.x, obj.y, fps)
         spin = angular_speed(oth[:, k], fps) if np.isfinite(oth[:, k]).any() else np.zeros(t)
-        omoving[:, k] = debounce(
-            ((v > settings.motion_speed_mps / 2) | (spin > TURNING_RAD_S)) & ovis[:, k], min_frames
+        omoving[:, k] = hold_through(
+            debounce(
+                ((v > settings.motion_speed_mps / 2) | (spin > TURNING_RAD_S)) & ovis[:, k],
+                min_frames,
+            ),
+            obj.occluded,
         )
         footprint = object_footprint(obj, oxy[:, k])
         for j in range(n_r):
@@ -271,10 +296,13 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     contact = np.zeros_like(gap, dtype=bool)
     near = np.zeros_like(gap, dtype=bool)
     near_m = 0.04  # the approach zone: pre-contact points sit ~2.5 cm off the surface
+    hidden = [tracks.objects[idx].occluded for idx in objects]
     for j in range(n_r):
         for k in range(n_o):
             g = gap[:, j, k]
-            contact[:, j, k] = debounce(hysteresis(g, on_at, off_at), min_frames)
+            contact[:, j, k] = hold_through(
+                debounce(hysteresis(g, on_at, off_at), min_frames), hidden[k]
+            )
             near[:, j, k] = debounce(hysteresis(g, near_m, near_m + 0.01), min_frames)
 
     robot_near = np.zeros((t, n_r, n_r), dtype=bool)
@@ -292,6 +320,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
             reach = (max(oa.size_m) + max(ob.size_m)) / 2
             d = np.hypot(*(oxy[:, a] - oxy[:, b]).T) - reach
             m = debounce(hysteresis(d, on_at, off_at), min_frames) & ovis[:, a] & ovis[:, b]
+            m = hold_through(m, hidden[a] | hidden[b])
             object_contact[:, a, b] = object_contact[:, b, a] = m
 
     in_zone = np.zeros((t, n_o, len(zones)), dtype=bool)
@@ -300,7 +329,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         hw, hh = zone.size_m[0] / 2, zone.size_m[1] / 2
         for k in range(n_o):
             inside = (np.abs(oxy[:, k, 0] - zx) <= hw) & (np.abs(oxy[:, k, 1] - zy) <= hh)
-            in_zone[:, k, z] = debounce(inside & ovis[:, k], min_frames)
+            in_zone[:, k, z] = hold_through(debounce(inside & ovis[:, k], min_frames), hidden[k])
 
     return Signals(
         fps=fps,

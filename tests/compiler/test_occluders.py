@@ -12,6 +12,7 @@ import pytest
 from lfdc.compiler.vision import default_profile, track_video
 from lfdc.compiler.vision.filters import bridge_gaps
 from lfdc.compiler.vision.occluders import OccluderMap
+from lfdc.compiler.vision.profile import OccluderSpec
 from lfdc.compiler.vision.synthetic import (
     Effects,
     Renderer,
@@ -123,6 +124,20 @@ def test_a_box_under_a_hand_is_held_and_a_gone_one_is_not(tmp_path: Path, hand: 
     truth_x = scene.objects[0].x
     assert np.abs(box.x[:26] - truth_x[:26]).max() < 0.003
     assert np.abs(box.x[112:] - truth_x[112:]).max() < 0.003
+
+
+def test_without_occluder_detection_the_hidden_box_is_lost(tmp_path: Path) -> None:
+    """The same hand-hidden box with occluders switched off in the profile: what holds it
+    above is the occluder, not the gap bridging."""
+    profile = default_profile()
+    off = profile.tracking.model_copy(update={"occluders": OccluderSpec(enabled=False)})
+    profile = profile.model_copy(update={"tracking": off})
+    scene = _box_scene(hand=True)
+    video = write_video(tmp_path / "box.mp4", Renderer(scene, profile).frames(), FPS)
+    tracks = track_video(video, profile)
+    assert not tracks.quality.occluder_cells.any()
+    boxes = [o for o in tracks.objects if o.colour == "yellow"]
+    assert len(boxes) > 1 or not boxes[0].valid.all()
 
 
 def test_covered_frames_do_not_count_towards_a_gap() -> None:

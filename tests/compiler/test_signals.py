@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from lfdc.compiler.keypoints import _changes
-from lfdc.compiler.signals import debounce, hysteresis, point_polygon_gap
+from lfdc.compiler.signals import debounce, hold_through, hysteresis, point_polygon_gap, speed
 
 
 def test_hysteresis_ignores_jitter_around_one_threshold() -> None:
@@ -30,3 +30,23 @@ def test_polygon_gap_is_zero_inside_and_euclidean_outside() -> None:
     square = np.array([[[1, 1], [-1, 1], [-1, -1], [1, -1]]], dtype=float).repeat(3, axis=0)
     px, py = np.array([0.0, 2.0, 2.0]), np.array([0.0, 0.0, 2.0])
     np.testing.assert_allclose(point_polygon_gap(px, py, square), [0.0, 1.0, np.sqrt(2)])
+
+
+def test_hold_through_keeps_only_changes_seen_across_a_hide() -> None:
+    contact = np.array([1] * 10 + [0] * 5 + [1] * 10 + [0] * 20, dtype=bool)
+    hidden = np.zeros(45, dtype=bool)
+    hidden[8:20] = True  # the end and the new begin both fell under the hand
+    out = hold_through(contact, hidden)
+    assert out[:25].all() and len(_changes(out)) == 2  # begin at 0, one end at 25
+    hidden[:] = False
+    hidden[20:30] = True  # the contact ends under the hand: that change stays
+    assert len(_changes(hold_through(contact, hidden))) == len(_changes(contact))
+
+
+def test_a_one_frame_glitch_is_not_motion() -> None:
+    x = np.full(60, 0.3)
+    x[0] += 0.003  # the first frame of a noisy video, 3 mm off
+    assert speed(x, np.zeros(60), 30.0).max() < 0.001
+    ramp = 0.3 + 0.05 * np.clip(np.arange(60) - 30, 0, None) / 30  # 5 cm/s from frame 30
+    v = speed(ramp, np.zeros(60), 30.0)
+    assert v[:26].max() < 0.005 and abs(v[45] - 0.05) < 0.002

@@ -35,7 +35,11 @@ tracking:
   # otherwise only windows around each robot's predicted position
   full_search_every: 30
   roi_margin_px: 16
-  # dropouts up to 1.5 s are bridged (a hand over a robot); longer ones stay gaps
+  # dropouts up to 1.5 s are bridged; longer ones stay gaps, unless an occluder explains them
   max_gap_frames: 45
   object_downscale: 2
+  # a hand or an arm over the table: what it covers is held, not lost
+  occluders:
+    min_chroma: 0.05    # this far from the table's chromaticity (r, g, b over their sum) is foreign
+    min_area_m2: 0.004  # smaller foreign patches are not occluders (a hand is ~0.01)
 objects: objects_default.yaml

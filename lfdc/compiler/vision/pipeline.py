@@ -108,7 +108,8 @@ def track_video(
     alpha = profile.homography.smoothing
 
     # With a fixed table map, a frame's markers and objects are independent: the markers
-    # are searched in a second thread (OpenCV lets go of the GIL) while objects are found.
+    # are searched in a second thread (OpenCV lets go of the GIL) while objects are found
+    # and occluders judged.
     # A per-frame map must come from the markers first.
     marker_thread = None if per_frame else ThreadPoolExecutor(1, thread_name_prefix="markers")
     with VideoReader(video_path) as reader, marker_thread or nullcontext():
@@ -138,6 +139,8 @@ def track_video(
                 )
             with_zones = n % spec.zone_every == 0
             zone_frames += with_zones
+            # Robots as of the last frame: they clear their bodies from the occluder grid.
+            judge_occluders = partial(occluders.update, n, frame, robots=robots.positions(n))
             if marker_thread is None:  # per-frame map: this frame's markers move it first
                 found = search()
                 fit = fitter.fit(found)
@@ -145,9 +148,11 @@ def track_video(
                     h = normalise((1 - alpha) * h + alpha * fit[0])
                 corner_rois = _corner_regions(found, fitter.corner_ids, spec.roi_margin_px, shape)
                 dets = detector.detect(frame, h, with_zones=with_zones)
+                judge_occluders(h)
             else:
                 job = marker_thread.submit(search)
                 dets = detector.detect(frame, h, with_zones=with_zones)
+                judge_occluders(h)  # the marker search is the longer: this waits on it anyway
                 found = job.result()
             seen, robots_missing, lost = robots.update(n, found.ids, found.corners_px, h)
             need_full = lost
@@ -155,7 +160,6 @@ def track_video(
             for d in dets:
                 if d.kind == "zone":
                     zones.add(d)
-            occluders.update(n, frame, h, robots.positions(n))
             n_full, n_part, n_missed = objects.update(n, obj_dets, occluders)
             q["full_search"].append(full)
             q["corners_seen"].append(fitter.corners_seen(found) if full or per_frame else -1)
@@ -167,7 +171,7 @@ def track_video(
             if progress is not None:
                 progress(n, max(total, n))
     zone_tracks = zones.finish(n, 0, zone_frames)
-    occluders.finish(zone_tracks)
+    occluders.finish()
     robot_tracks = robots.finish(n, spec, occluders)
     if not robot_tracks:
         ids = f"{profile.robots.id_min}..{profile.robots.id_max}"

@@ -187,6 +187,9 @@ class OccluderSpec(StrictModel):
     """
 
     enabled: bool = True
+    # Judge every n-th frame (the frames between take the last judgement): a hand moves a
+    # centimetre a frame at most, and the judgement shares the marker thread.
+    every_frames: int = Field(2, ge=1)
     cell_m: float = Field(0.01, gt=0.0)
     min_chroma: float = Field(0.05, gt=0.0)
     min_area_m2: float = Field(0.004, gt=0.0)

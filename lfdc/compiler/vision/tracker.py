@@ -13,6 +13,7 @@ and so are dropouts of any length that an occluder (a hand, see
 from __future__ import annotations
 
 import math
+import statistics
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -35,7 +36,10 @@ from lfdc.compiler.vision.profile import ObjectProfile, TrackingSpec
 _SIGMA_FULL_M = 0.001
 _SIGMA_PARTIAL_M = 0.01
 _TOUCH_M = 0.02  # an occluder this close to an object's corner may be over it
-_HELD_AREA_RATIO = 0.95
+_HELD_AREA_RATIO = 0.97  # beside an occluder, trusted only when whole (area noise ~1 %)
+# How far an object may be pushed while hidden, per second hidden and at most.
+_HIDDEN_SPEED_MPS = 0.3
+_HIDDEN_REACH_M = 0.15
 MIN_CLEAR_SIGHTINGS = 5  # fewer clear of every outline: judge from all
 _BIG = 1e6
 
@@ -162,7 +166,8 @@ class RobotTracker:
             for f, (a, b, c) in rows.items():
                 x[f], y[f], th[f], obs[f] = a, b, c, True
             smooth_runs(th, obs, spec.heading_smoothing_frames)
-            covered = _covered(occluders, x, y, obs, spec.occluders.robot_clear_m)
+            reach = spec.occluders.robot_clear_m + _TOUCH_M  # past what is cleared around it
+            covered = _covered(occluders, x, y, obs, reach)
             valid = bridge_gaps(x, y, th, obs, spec.max_gap_frames, 0.0, excused=covered)
             out.append(RobotTrack(rid, x, y, wrap_angle(th), obs, valid))
         return out
@@ -176,7 +181,11 @@ class _Track:
     first: int
     hits: int = 1
     missed: int = 0
+    # Frames since the filter last took a measurement, if an occluder hid it meanwhile:
+    # pushed while hidden, it may come out further away than the gate.
+    hidden: int = 0
     areas: list[float] = field(default_factory=list)
+    row_area: dict[int, float] = field(default_factory=dict)  # frame -> area, whole sightings
     # Clean sightings: (x, y, shape, size) of every fully visible detection.
     sightings: list[tuple[float, float, str, tuple[float, float]]] = field(default_factory=list)
     symmetry: float = 0.0
@@ -186,7 +195,8 @@ class _Track:
     mark_offsets: list[float] = field(default_factory=list)
 
     def typical_area(self) -> float:
-        return float(np.median(self.areas[-30:])) if self.areas else 0.0
+        # statistics.median: a tenth of numpy's cost on 30 numbers, asked for every frame.
+        return statistics.median(self.areas[-30:]) if self.areas else 0.0
 
     def reach_m(self) -> float:
         """Centre to corner of a square of the track's usual area (2 cm before any)."""
@@ -229,6 +239,7 @@ class ObjectTracker:
                         cost[i, j] = math.hypot(d.x - px, d.y - py)
                 if held[i]:  # what shows of it may be any part of its footprint
                     gate[i] += t.reach_m()
+                gate[i] += min(t.hidden * self.dt * _HIDDEN_SPEED_MPS, _HIDDEN_REACH_M)
             rows, cols = linear_sum_assignment(cost)
             pairs = [(i, j) for i, j in zip(rows, cols, strict=True) if cost[i, j] <= gate[i]]
         used_t, used_d = {i for i, _ in pairs}, {j for _, j in pairs}
@@ -237,11 +248,15 @@ class ObjectTracker:
             is_partial = self._apply(self.live[i], frame, dets[j], hold=held[i])
             partial += is_partial
             full += not is_partial
-        # A piece of an object half under an occluder is not a new object.
+        # A piece of an object half under an occluder is not a new object, and nothing
+        # seen inside one is (a patch of the hand itself can pass for a small object).
         for j, d in enumerate(dets):
-            if j not in used_d and any(
-                h and t.colour == d.colour and cost[i, j] <= gate[i]
-                for i, (t, h) in enumerate(zip(self.live, held, strict=True))
+            if j not in used_d and (
+                (occluders is not None and occluders.covers(None, d.x, d.y, 0.0))
+                or any(
+                    h and t.colour == d.colour and cost[i, j] <= gate[i]
+                    for i, (t, h) in enumerate(zip(self.live, held, strict=True))
+                )
             ):
                 used_d.add(j)
         missed = 0
@@ -251,8 +266,10 @@ class ObjectTracker:
                 confirmed = t.hits >= 3
                 if held[i]:  # under the occluder: where it was, not where it was heading
                     t.kf.state[2:] = 0.0
+                    t.hidden += 1
                 else:
                     t.missed += 1
+                    t.hidden += t.hidden > 0
                 missed += confirmed
                 if (confirmed and t.missed > self.spec.max_missed_frames) or (
                     not confirmed and t.missed > 2
@@ -286,6 +303,9 @@ class ObjectTracker:
         if not new:
             if not (is_partial and hold):
                 t.kf.update(d.x, d.y, _SIGMA_PARTIAL_M if is_partial else _SIGMA_FULL_M)
+                t.hidden = 0
+            else:
+                t.hidden += 1
             t.hits += 1
             t.missed = 0
         theta = d.theta
@@ -298,6 +318,7 @@ class ObjectTracker:
         if not is_partial:
             if not merged:
                 t.areas.append(d.area_m2)
+                t.row_area[frame] = d.area_m2
                 t.sightings.append((d.x, d.y, d.shape, d.size_m))
                 t.symmetry = d.symmetry_rad
             else:
@@ -324,15 +345,19 @@ class ObjectTracker:
 
         Frames an occluder covers do not count towards a gap's length, and an object
         hidden by one at the start or end of its track is held where it was seen."""
+        # Seen whole in enough frames in a row: a patch of colour that flickers in and out
+        # (a hand's edge against a zone of its colour) is not an object.
         tracks = sorted(
             (
                 t
                 for t in self.done + self.live
-                if sum(not p for *_, p in t.rows.values()) >= self.spec.min_track_frames
+                if _longest_clean_run(t) >= self.spec.min_track_frames
             ),
             key=lambda t: t.first,
         )
-        tracks = _rejoin(tracks, self.spec.gate_m)
+        tracks = _rejoin(tracks, self.spec.gate_m, self.spec.partial_margin_frames + 5)
+        for t in tracks:
+            _flag_small_sightings(t, self.spec.partial_area_ratio, occluders)
         out = []
         for t in tracks:
             x, y, th = (np.full(n, np.nan) for _ in range(3))
@@ -417,8 +442,9 @@ def _hold_ends(
     partial: np.ndarray,
 ) -> None:
     """Hold a track's first and last valid pose, in place, over the hidden or partly hidden
-    frames just before and after it when an occluder covered any of them: an object under
-    a hand stays put (the filter's estimate would follow the visible part's centre)."""
+    frames just before (back to the first frame) and after it when an occluder covered any
+    of them: an object under a hand stays put (the filter's estimate would follow the
+    visible part's centre)."""
     idx = np.flatnonzero(valid)
     if not idx.size:
         return
@@ -428,7 +454,10 @@ def _hold_ends(
         while 0 <= f < len(valid) and not valid[f] and (covered[f] or partial[f]):
             run.append(f)
             f += step
-        if run and covered[run].any():
+        # Before its first sighting only when hidden since the video began: otherwise the
+        # spot was seen empty before the hand came, and it appears when it is first seen
+        # (as it leaves when the spot is first seen empty).
+        if run and covered[run].any() and (step == 1 or run[-1] == 0):
             x[run], y[run], theta[run] = x[end], y[end], theta[end]
             valid[run] = True
 
@@ -481,22 +510,54 @@ def _special_kind(table: ObjectProfile, colour: str, shape: str) -> str:
     return "object"
 
 
-def _rejoin(tracks: list[_Track], gate_m: float) -> list[_Track]:
-    """Join a track that starts where an earlier one of its colour ended (hidden, then back)."""
+def _flag_small_sightings(t: _Track, ratio: float, occluders: OccluderMap | None) -> None:
+    """Mark as partial the sightings beside an occluder that are much smaller than the
+    track's median: judged live against the sightings so far, a track born half under a
+    hand took its first, small sightings for whole."""
+    if occluders is None or not occluders.masks or not t.row_area:
+        return
+    usual = float(np.median(list(t.row_area.values())))
+    reach = 0.71 * math.sqrt(usual) + _TOUCH_M
+    for f, area in t.row_area.items():
+        x, y, _, partial = t.rows.get(f, (0.0, 0.0, 0.0, True))
+        if not partial and area < ratio * usual and occluders.covers(f, x, y, reach):
+            t.rows[f] = (*t.rows[f][:3], True)
+
+
+def _longest_clean_run(t: _Track) -> int:
+    """The most consecutive frames in which the track was seen whole."""
+    best = run = 0
+    last = -2
+    for f in sorted(f for f, row in t.rows.items() if not row[3]):
+        run = run + 1 if f == last + 1 else 1
+        best, last = max(best, run), f
+    return best
+
+
+def _rejoin(tracks: list[_Track], gate_m: float, overlap: int) -> list[_Track]:
+    """Join a track that starts where an earlier one of its colour ended (hidden, then
+    back), or up to ``overlap`` frames before it ended (the earlier one was only seen in
+    part by then: a piece of the object kept it alive while the rest began a new track)."""
     out: list[_Track] = []
     for t in tracks:
-        start = t.rows[min(t.rows)]
+        first = min(t.rows)
+        start = t.rows[first]
         best = None
         for prev in out:
             end_f = max(prev.rows)
-            if prev.colour != t.colour or end_f >= min(t.rows):
+            if prev.colour != t.colour or end_f - first >= overlap:
                 continue
-            end = prev.rows[end_f]
+            before = [f for f in prev.rows if f < first]
+            if not before or any(not prev.rows[f][3] for f in prev.rows if f >= first):
+                continue  # both seen whole at once: two objects
+            end = prev.rows[max(before)]
             if math.hypot(start[0] - end[0], start[1] - end[1]) <= gate_m:
                 best = prev
         if best is None:
             out.append(t)
             continue
+        # Where both have a row, the newer track's is kept: the older one saw only a part.
         best.rows.update(t.rows)
         best.sightings.extend(t.sightings)
+        best.row_area.update(t.row_area)
     return out
