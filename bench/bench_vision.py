@@ -2,9 +2,10 @@
 
 Two sources of video, both real mp4v files: demos recorded by the simulator
 (``lfdc.runtime.demonstrators.record_demo``, truth in ``<video>.truth.json``), and
-``lfdc.compiler.vision.synthetic`` scenes (which add a hand-sized occluder the simulator's
-camera does not draw). Each is tracked with ``track_video`` end to end (decode + detect +
-track, both passes) and compared with its truth. Writes ``bench/results/vision.json``.
+``lfdc.compiler.vision.synthetic`` scenes (the heaviest with a hand-sized occluder; the
+simulator's own hand, ``EffectsSpec.hand_occluder``, is measured by bench_compiler).
+Each is tracked with ``track_video`` end to end (decode + detect + track, both passes)
+and compared with its truth. Writes ``bench/results/vision.json``.
 
     python bench/bench_vision.py [--frames 300] [--robots 4] [--repeats 3]
 

@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from lfdc.compiler import classifier as clf
-from lfdc.compiler.compile import CompileResult, compile_video
+from lfdc.compiler.compile import CompileResult, compile_tracks, compile_video
 from lfdc.dsl.taskfile import load_task, validate_task_file
 from lfdc.runtime.demonstrators import record_demo
 from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
@@ -211,3 +212,31 @@ def test_compiled_behaviour_task_runs_on_a_new_scene(
     _, result = compiled[task]
     trial = run_trial(result.task, generate_scene(task, 4242, robots=robots))
     assert trial.outcome == "success", trial.reason
+
+
+def test_an_intruder_seen_only_after_the_robots_stopped_still_compiles(compiled: dict) -> None:
+    """A trigger seen late (the intruder hidden under a hand until the end) makes a
+    segment of no length, not a file that fails validation."""
+    video, result = compiled["intruder_attack"]
+    tracks = result.tracks
+    n = tracks.frame_count
+    late = np.arange(n) >= n - 12
+    objects = tuple(
+        replace(
+            o,
+            x=np.where(late, o.x, np.nan),
+            y=np.where(late, o.y, np.nan),
+            theta=np.where(late, o.theta, np.nan),
+            observed=o.observed & late,
+            partial=o.partial & late,
+            valid=o.valid & late,
+            occluded=o.occluded & late,
+        )
+        if o.kind != "zone"
+        else o
+        for o in tracks.objects
+    )
+    again = compile_tracks(replace(tracks, objects=objects), video=video)
+    (seg,) = again.task.segments
+    frame = {k.id: k.frame for k in again.task.keypoints}
+    assert frame[seg.end] >= frame[seg.start] >= n - 15

@@ -9,8 +9,10 @@ grid, and unusual when it is far from the cell's own usual look, a running media
 the cell showed. Cells of what is tracked are left out: those in the colour of an object
 of the profile's table (with the cell around each, its blurred edge) and those around each
 robot. Foreign, unusual regions of at least ``min_area_m2`` are occluders: a pale goal
-zone is foreign but usual, a hand passing over it is both. (A hand over a zone painted
-the hand's own colour is missed there.)
+zone is foreign but usual, a hand passing over it is both. The usual look starts as the
+table's colour everywhere (a hand there from the first frame shows) and learns fast over
+the first frames, which are judged again once it has (a zone is not a hand). A hand over
+a zone painted nearly the hand's own colour (pale orange) is missed there.
 """
 
 from __future__ import annotations

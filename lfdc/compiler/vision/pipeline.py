@@ -139,8 +139,8 @@ def track_video(
                 )
             with_zones = n % spec.zone_every == 0
             zone_frames += with_zones
-            # Robots as of the last frame: they clear their bodies from the occluder grid.
-            judge_occluders = partial(occluders.update, n, frame, robots=robots.positions(n))
+            # Robots as of the last frame: their bodies are left out of the occluder grid.
+            robots_xy = robots.positions(n)
             if marker_thread is None:  # per-frame map: this frame's markers move it first
                 found = search()
                 fit = fitter.fit(found)
@@ -148,11 +148,11 @@ def track_video(
                     h = normalise((1 - alpha) * h + alpha * fit[0])
                 corner_rois = _corner_regions(found, fitter.corner_ids, spec.roi_margin_px, shape)
                 dets = detector.detect(frame, h, with_zones=with_zones)
-                judge_occluders(h)
+                occluders.update(n, frame, h, robots_xy)
             else:
                 job = marker_thread.submit(search)
                 dets = detector.detect(frame, h, with_zones=with_zones)
-                judge_occluders(h)  # the marker search is the longer: this waits on it anyway
+                occluders.update(n, frame, h, robots_xy)  # the marker search takes longer
                 found = job.result()
             seen, robots_missing, lost = robots.update(n, found.ids, found.corners_px, h)
             need_full = lost
