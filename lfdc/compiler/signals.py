@@ -19,6 +19,7 @@ from lfdc.dsl.header import CompileSettings
 from lfdc.geometry import convex_polygon_distance
 
 TURNING_RAD_S = 0.25  # an object turning faster than this is moving
+PUSH_REACH_M = 0.05  # ... when a robot is this close to push it
 
 
 def fill_gaps(values: np.ndarray) -> np.ndarray:
@@ -277,18 +278,22 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         ovis[:, k] = obj.valid
         if obj.shape != "cylinder" and np.isfinite(obj.theta).any():
             oth[:, k] = fill_gaps(unwrap_nan(obj.theta, obj.symmetry_rad or 2 * math.pi))
-        v = speed(obj.x, obj.y, fps)
-        spin = angular_speed(oth[:, k], fps) if np.isfinite(oth[:, k]).any() else np.zeros(t)
-        omoving[:, k] = hold_through(
-            debounce(
-                ((v > settings.motion_speed_mps / 2) | (spin > TURNING_RAD_S)) & ovis[:, k],
-                min_frames,
-            ),
-            obj.occluded,
-        )
         footprint = object_footprint(obj, oxy[:, k])
         for j in range(n_r):
             gap[:, j, k] = robot_object_gap(bodies[j], obj, oxy[:, k], footprint)
+        v = speed(obj.x, obj.y, fps)
+        spin = angular_speed(oth[:, k], fps) if np.isfinite(oth[:, k]).any() else np.zeros(t)
+        # A box turns, or creeps, only when pushed: its outline's angle flickering or its
+        # centre drifting by a millimetre with no robot by it (a hand sweeping past, the
+        # painted border of its zone) is not motion. Faster than ``motion_speed_mps`` it
+        # moves whatever is near (a leader drives itself).
+        gaps = np.where(np.isfinite(gap[:, :, k]), gap[:, :, k], np.inf)
+        pushed = gaps.min(axis=1, initial=np.inf) < PUSH_REACH_M
+        slow = (v > settings.motion_speed_mps / 2) | (spin > TURNING_RAD_S)
+        omoving[:, k] = hold_through(
+            debounce(((slow & pushed) | (v > settings.motion_speed_mps)) & ovis[:, k], min_frames),
+            obj.occluded,
+        )
 
     # Hysteresis at the camera's resolution (~1.3 mm a pixel in the simulator's footage):
     # contact begins within about a pixel and ends only past two.
