@@ -2,10 +2,21 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from lfdc.compiler.keypoints import _changes
-from lfdc.compiler.signals import debounce, hold_through, hysteresis, point_polygon_gap, speed
+from lfdc.compiler.signals import (
+    compute_signals,
+    debounce,
+    hold_through,
+    hysteresis,
+    point_polygon_gap,
+    speed,
+)
+from lfdc.compiler.tracks import FrameQuality, ObjectTrack, RobotTrack, Tracks
+from lfdc.dsl.header import CompileSettings
 
 
 def test_hysteresis_ignores_jitter_around_one_threshold() -> None:
@@ -50,3 +61,37 @@ def test_a_one_frame_glitch_is_not_motion() -> None:
     ramp = 0.3 + 0.05 * np.clip(np.arange(60) - 30, 0, None) / 30  # 5 cm/s from frame 30
     v = speed(ramp, np.zeros(60), 30.0)
     assert v[:26].max() < 0.005 and abs(v[45] - 0.05) < 0.002
+
+
+def _one_robot_one_box(box_x: np.ndarray, robot_x: float) -> Tracks:
+    n = len(box_x)
+    ones, zeros = np.ones(n, bool), np.zeros(n, bool)
+    robot = RobotTrack(0, np.full(n, robot_x), np.full(n, 0.3), np.zeros(n), ones, ones)
+    box = ObjectTrack(
+        0,
+        "object",
+        "red",
+        "box",
+        (0.05, 0.05),
+        math.pi / 2,
+        box_x,
+        np.full(n, 0.3),
+        np.zeros(n),
+        ones,
+        zeros,
+        ones,
+    )
+    q = FrameQuality(ones, np.full(n, 4), ones.astype(int), ones.astype(int), zeros, zeros)
+    return Tracks("t.mp4", 30.0, n, (640, 480), (0.8, 0.6), np.eye(3), (robot,), (box,), q)
+
+
+def test_a_slow_drift_is_motion_only_with_a_robot_by_the_object() -> None:
+    n = 120
+    creep = 0.4 + 0.008 * np.clip((np.arange(n) - 40) / 40, 0, 1)  # 8 mm in 40 frames: 6 mm/s
+    far = compute_signals(_one_robot_one_box(creep, 0.1), CompileSettings())
+    assert not far.object_moving.any()  # a hand's doing, not a push
+    by = compute_signals(_one_robot_one_box(creep, 0.4 - 0.025 - 0.02 - 0.01), CompileSettings())
+    assert by.object_moving[50:70, 0].all()  # a robot 1 cm off its side: pushed
+    fast = 0.4 + 0.1 * np.clip((np.arange(n) - 40) / 60, 0, 1)  # 5 cm/s: a leader drives itself
+    alone = compute_signals(_one_robot_one_box(fast, 0.1), CompileSettings())
+    assert alone.object_moving[50:90, 0].all()
