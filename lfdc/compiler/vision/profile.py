@@ -180,15 +180,16 @@ class HomographySpec(StrictModel):
 class OccluderSpec(StrictModel):
     """Large untracked things in front of the table (a hand): objects they cover are held.
 
-    See :mod:`lfdc.compiler.vision.occluders`. ``min_chroma``: distance in chromaticity
-    (r, g, b over their sum) from the table's colour that makes a cell foreign;
+    See :mod:`lfdc.compiler.vision.occluders`. ``cell_m``: the grid's cell; ``min_chroma``:
+    distance in chromaticity (r, g, b over their sum) from the table's colour, and from a
+    cell's usual look, that makes it foreign and unusual;
     ``min_area_m2``: the smallest occluder (a hand is ~0.01 m2); ``edge_m``: the rim of the
     table left out (its frame); ``robot_clear_m``: around each robot's marker, its body.
     """
 
     enabled: bool = True
     # Judge every n-th frame (the frames between take the last judgement): a hand moves a
-    # centimetre a frame at most, and the judgement shares the marker thread.
+    # centimetre a frame at most, and a judgement costs ~0.3 ms of the tracker's ~3.
     every_frames: int = Field(2, ge=1)
     cell_m: float = Field(0.01, gt=0.0)
     min_chroma: float = Field(0.05, gt=0.0)
