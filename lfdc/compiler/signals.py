@@ -17,6 +17,7 @@ from scipy.ndimage import median_filter
 from lfdc.compiler.tracks import ObjectTrack, Tracks
 from lfdc.dsl.header import CompileSettings
 from lfdc.geometry import convex_polygon_distance
+from lfdc.series import true_runs
 
 TURNING_RAD_S = 0.25  # an object turning faster than this is moving
 PUSH_REACH_M = 0.05  # ... when a robot is this close to push it
@@ -97,8 +98,7 @@ def hold_through(mask: np.ndarray, unseen: np.ndarray) -> np.ndarray:
     across keeps its one change; a run at either end takes the value on its seen side."""
     out = np.asarray(mask, dtype=bool).copy()
     n = len(out)
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], unseen.astype(np.int8), [0]])))
-    for a, b in zip(edges[::2], edges[1::2], strict=True):
+    for a, b in true_runs(unseen):
         before = out[a - 1] if a > 0 else None
         after = out[b] if b < n else None
         side = [v for v in (before, after) if v is not None]
@@ -267,6 +267,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     bodies = [
         square_vertices(rx[:, j], ry[:, j], rth[:, j], settings.robot_size_m) for j in range(n_r)
     ]
+    hidden = [tracks.objects[idx].occluded for idx in objects]  # under an occluder
     oxy = np.zeros((t, n_o, 2))
     oth = np.full((t, n_o), np.nan)
     ovis = np.zeros((t, n_o), dtype=bool)
@@ -292,7 +293,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         slow = (v > settings.motion_speed_mps / 2) | (spin > TURNING_RAD_S)
         omoving[:, k] = hold_through(
             debounce(((slow & pushed) | (v > settings.motion_speed_mps)) & ovis[:, k], min_frames),
-            obj.occluded,
+            hidden[k],
         )
 
     # Hysteresis at the camera's resolution (~1.3 mm a pixel in the simulator's footage):
@@ -301,7 +302,6 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     contact = np.zeros_like(gap, dtype=bool)
     near = np.zeros_like(gap, dtype=bool)
     near_m = 0.04  # the approach zone: pre-contact points sit ~2.5 cm off the surface
-    hidden = [tracks.objects[idx].occluded for idx in objects]
     for j in range(n_r):
         for k in range(n_o):
             g = gap[:, j, k]

@@ -31,6 +31,7 @@ from lfdc.runtime.groundtruth import (
 )
 from lfdc.runtime.scene import EffectsSpec, Scene, generate_scene
 from lfdc.runtime.world import World, WorldState
+from lfdc.series import true_runs
 
 
 class TruthRecorder:
@@ -164,13 +165,13 @@ def idle_when_still(
         w = np.abs(heading[hi] - heading[lo]) / span
         # Only runs of at least STILL_MIN_S count: a robot reversing passes through zero.
         keep = np.zeros(n, dtype=bool)
-        for a, b in _runs((v < STILL_MPS) & (w < STILL_RAD_S)):
+        for a, b in true_runs((v < STILL_MPS) & (w < STILL_RAD_S)):
             if b - a >= round(STILL_MIN_S * fps):
                 keep[a:b] = True
         still[rid] = keep
     out: list[SkillInterval] = []
     for s in skills:
-        for a, b in _runs(~still[s.robot][s.start_frame : s.end_frame + 1]):
+        for a, b in true_runs(~still[s.robot][s.start_frame : s.end_frame + 1]):
             out.append(
                 s.model_copy(
                     update={
@@ -181,12 +182,6 @@ def idle_when_still(
             )
     out.sort(key=lambda s: (s.robot, s.start_frame))
     return out
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """``(start, end)`` (end exclusive) of every run of True in ``mask``."""
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
-    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def _col(values: np.ndarray, digits: int = 5) -> list[float]:
