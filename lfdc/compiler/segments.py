@@ -45,6 +45,8 @@ FEATURES: tuple[str, ...] = (
     "target_appeared",
     "since_contact_s",
     "until_contact_s",
+    "gap_mean_m",
+    "gap_max_m",
 )
 
 # Context horizon (s): how far before and after a piece the classifier looks for contacts.
@@ -142,6 +144,8 @@ def segment_features(sig: Signals, j: int, a: int, b: int, target: int | None) -
             gap_start_m=1.0,
             gap_end_m=1.0,
             gap_delta_m=0.0,
+            gap_mean_m=1.0,
+            gap_max_m=1.0,
             object_moving_frac=0.0,
             object_turn_rad=0.0,
             object_shift_m=0.0,
@@ -172,6 +176,9 @@ def segment_features(sig: Signals, j: int, a: int, b: int, target: int | None) -
             gap_start_m=float(min(gap[0], 1.0)),
             gap_end_m=float(min(gap[-1], 1.0)),
             gap_delta_m=float(np.clip(gap[-1] - gap[0], -1, 1)),
+            # Pushing along at a few millimetres is still pushing; closing in is not.
+            gap_mean_m=float(min(gap.mean(), 1.0)),
+            gap_max_m=float(min(gap.max(), 1.0)),
             object_moving_frac=float(om.mean()),
             object_turn_rad=turn,
             object_shift_m=float(np.hypot(*(sig.object_xy[b - 1, k] - sig.object_xy[a, k]))),

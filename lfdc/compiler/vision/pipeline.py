@@ -54,10 +54,19 @@ def fit_table_homography(video_path: str | Path, profile: CameraProfile) -> tupl
     fits: list[np.ndarray] = []
     errors: list[float] = []
     frames = any_marker = best_corners = 0
+    windows: list[tuple[int, int, int, int]] = []
     with VideoReader(video_path) as reader:
         for frame in reader.frames():
             frames += 1
-            found = markers.detect(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+            # Once all four corners are found, the next frames search only around them.
+            found = markers.detect_in(frame, windows) if windows else None
+            if found is None or fitter.corners_seen(found) < len(fitter.corner_ids):
+                found = markers.detect(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+            windows = _corner_regions(
+                found, fitter.corner_ids, profile.tracking.roi_margin_px, frame.shape[:2]
+            )
+            if len(windows) < len(fitter.corner_ids):
+                windows = []
             any_marker += len(found) > 0
             best_corners = max(best_corners, fitter.corners_seen(found))
             fit = fitter.fit(found)
@@ -127,43 +136,55 @@ def track_video(
         need_full = True
         size = (reader.width, reader.height)
         n = zone_frames = 0
-        for frame in reader.frames():
-            full = need_full or n % spec.full_search_every == 0
-            shape = frame.shape[:2]
-            if full:
-                search = partial(markers.detect, cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
-            else:
-                # Only the search windows are converted to grey: most of a frame is never read.
-                search = partial(
-                    markers.detect_in, frame, robots.search_regions(n, half_px, shape) + corner_rois
-                )
+
+        def marker_search(n: int, frame: np.ndarray) -> tuple[bool, Callable[[], MarkerDetections]]:
+            """Frame ``n``'s marker search: the whole frame now and then and after a loss,
+            else only windows around each robot's predicted position."""
+            if need_full or n % spec.full_search_every == 0:
+                return True, partial(markers.detect, cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+            # Only the search windows are converted to grey: most of a frame is never read.
+            regions = robots.search_regions(n, half_px, frame.shape[:2]) + corner_rois
+            return False, partial(markers.detect_in, frame, regions)
+
+        frames = reader.frames()
+        frame = next(frames)  # an empty video raises VideoError here
+        full, search = marker_search(0, frame)
+        job = marker_thread.submit(search) if marker_thread else None
+        while frame is not None:
             with_zones = n % spec.zone_every == 0
             zone_frames += with_zones
             # Robots as of the last frame: their bodies are left out of the occluder grid.
             robots_xy = robots.positions(n)
-            if marker_thread is None:  # per-frame map: this frame's markers move it first
+            if job is None:  # per-frame map: this frame's markers move it first
                 found = search()
                 fit = fitter.fit(found)
                 if fit is not None:
                     h = normalise((1 - alpha) * h + alpha * fit[0])
-                corner_rois = _corner_regions(found, fitter.corner_ids, spec.roi_margin_px, shape)
+                corner_rois = _corner_regions(
+                    found, fitter.corner_ids, spec.roi_margin_px, frame.shape[:2]
+                )
                 dets = detector.detect(frame, h, with_zones=with_zones)
                 occluders.update(n, frame, h, robots_xy)
             else:
-                job = marker_thread.submit(search)
                 dets = detector.detect(frame, h, with_zones=with_zones)
                 occluders.update(n, frame, h, robots_xy)  # the marker search takes longer
                 found = job.result()
             seen, robots_missing, lost = robots.update(n, found.ids, found.corners_px, h)
             need_full = lost
+            q["full_search"].append(full)
+            q["corners_seen"].append(fitter.corners_seen(found) if full or per_frame else -1)
+            q["robots_observed"].append(seen)
+            # The next frame's markers are searched while this frame's objects are tracked.
+            frame = next(frames, None)
+            if frame is not None:
+                full, search = marker_search(n + 1, frame)
+                if job is not None:
+                    job = marker_thread.submit(search)
             obj_dets = [d for d in dets if d.kind == "object"]
             for d in dets:
                 if d.kind == "zone":
                     zones.add(d)
             n_full, n_part, n_missed = objects.update(n, obj_dets, occluders)
-            q["full_search"].append(full)
-            q["corners_seen"].append(fitter.corners_seen(found) if full or per_frame else -1)
-            q["robots_observed"].append(seen)
             q["objects_observed"].append(n_full)
             q["objects_partial"].append(n_part)
             q["tracks_missing"].append(n_missed + robots_missing)

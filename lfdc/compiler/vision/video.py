@@ -26,7 +26,10 @@ class VideoReader:
             raise VideoError(f"{self.path}: no such video file")
         if self.path.stat().st_size == 0:
             raise VideoError(f"{self.path}: empty video file (0 bytes)")
-        cap = cv2.VideoCapture(str(self.path), cv2.CAP_FFMPEG)
+        # One decoder thread: frames are decoded ahead in a thread of their own while the
+        # other core tracks; FFmpeg's own threads would only add switching (a third more
+        # CPU per frame on two cores).
+        cap = cv2.VideoCapture(str(self.path), cv2.CAP_FFMPEG, [cv2.CAP_PROP_N_THREADS, 1])
         if not cap.isOpened():
             cap.release()
             raise VideoError(
@@ -107,6 +110,12 @@ class VideoReader:
                 yield item
         finally:
             stop.set()
+            # A reader that stops early (the first pass) must not wait out a blocked put.
+            while thread.is_alive():
+                try:
+                    q.get(timeout=0.005)
+                except queue.Empty:
+                    pass
             thread.join()
 
     def close(self) -> None:
