@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import queue
 import threading
 from collections.abc import Generator, Iterator
@@ -112,10 +113,8 @@ class VideoReader:
             stop.set()
             # A reader that stops early (the first pass) must not wait out a blocked put.
             while thread.is_alive():
-                try:
+                with contextlib.suppress(queue.Empty):
                     q.get(timeout=0.005)
-                except queue.Empty:
-                    pass
             thread.join()
 
     def close(self) -> None:
