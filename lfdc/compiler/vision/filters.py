@@ -44,10 +44,12 @@ class ConstantVelocityKalman:
 
     def update(self, x: float, y: float, sigma_m: float) -> None:
         """Fuse a position measurement with standard deviation ``sigma_m``."""
-        s = self.cov[:2, :2] + np.eye(2) * sigma_m**2
-        k = self.cov[:, :2] @ np.linalg.inv(s)
+        p = self.cov
+        a, b, c, d = p[0, 0] + sigma_m**2, p[0, 1], p[1, 0], p[1, 1] + sigma_m**2
+        s_inv = np.array([[d, -b], [-c, a]]) / (a * d - b * c)  # 2x2: inverted by hand
+        k = p[:, :2] @ s_inv
         self.state = self.state + k @ (np.array([x, y]) - self.state[:2])
-        self.cov = (np.eye(4) - k @ np.eye(2, 4)) @ self.cov
+        self.cov = p - k @ p[:2, :]
 
 
 def unwrap_to(angle: float, reference: float, period: float) -> float:

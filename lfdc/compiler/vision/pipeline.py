@@ -155,7 +155,7 @@ def track_video(
             zone_frames += with_zones
             # Robots as of the last frame: their bodies are left out of the occluder grid.
             robots_xy = robots.positions(n)
-            if job is None:  # per-frame map: this frame's markers move it first
+            if marker_thread is None:  # per-frame map: this frame's markers move it first
                 found = search()
                 fit = fitter.fit(found)
                 if fit is not None:
@@ -178,7 +178,7 @@ def track_video(
             frame = next(frames, None)
             if frame is not None:
                 full, search = marker_search(n + 1, frame)
-                if job is not None:
+                if marker_thread is not None:
                     job = marker_thread.submit(search)
             obj_dets = [d for d in dets if d.kind == "object"]
             for d in dets:
