@@ -68,6 +68,7 @@ def bridge_gaps(
     static_tol_m: float,
     theta_period: float = 2 * math.pi,
     excused: np.ndarray | None = None,
+    rates_across_hides: bool = True,
 ) -> np.ndarray:
     """Fill interior gaps in place by interpolation; returns the new valid mask.
 
@@ -75,8 +76,9 @@ def bridge_gaps(
     the same place (within ``static_tol_m``) before and after it: a box hidden under a hand
     for two seconds has not moved. Frames marked ``excused`` (something was seen covering
     it) do not count towards a gap's length. ``theta`` is interpolated along the shorter
-    way round its ``theta_period``. Leading and trailing gaps stay invalid (never
-    extrapolate).
+    way round its ``theta_period``. Without ``rates_across_hides``, a gap with excused
+    frames is bridged by its chord instead of by the rates at its ends. Leading and
+    trailing gaps stay invalid (never extrapolate).
     """
     valid = have.copy()
     idx = np.flatnonzero(have)
@@ -95,14 +97,15 @@ def bridge_gaps(
         # Cubic Hermite with end rates measured over a few frames either side: a robot on
         # an arc stays on it (and keeps turning) through a one-second hide; without them,
         # the chord.
+        hide = not rates_across_hides and excused is not None and bool(excused[a + 1 : b].any())
         for arr in (x, y):
-            arr[a + 1 : b] = _hermite(
-                arr[a], arr[b], _end_rate(arr, have, a, -1), _end_rate(arr, have, b, +1), span, t
-            )
+            va = None if hide else _end_rate(arr, have, a, -1)
+            vb = None if hide else _end_rate(arr, have, b, +1)
+            arr[a + 1 : b] = _hermite(arr[a], arr[b], va, vb, span, t)
         if math.isfinite(theta[a]) and math.isfinite(theta[b]):
             tb = unwrap_to(theta[b], theta[a], theta_period)
-            wa = _end_rate(theta, have, a, -1, theta_period)
-            wb = _end_rate(theta, have, b, +1, theta_period)
+            wa = None if hide else _end_rate(theta, have, a, -1, theta_period)
+            wb = None if hide else _end_rate(theta, have, b, +1, theta_period)
             theta[a + 1 : b] = _hermite(theta[a], tb, wa, wb, span, t)
         valid[a + 1 : b] = True
     return valid

@@ -389,6 +389,9 @@ class ObjectTracker:
                 self.spec.static_gap_tolerance_m,
                 period,
                 excused=covered,
+                # An object moves only when pushed, at no time its hide's ends tell: the rates
+                # there would swing a box pushed off just after the hand left back first.
+                rates_across_hides=False,
             )
             _hold_ends(x, y, th, valid, covered, redo)
             keep = redo & ~valid
