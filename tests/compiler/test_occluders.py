@@ -151,3 +151,23 @@ def test_covered_frames_do_not_count_towards_a_gap() -> None:
     excused[30:70] = True  # 40 of them covered: 20 unexplained
     valid = bridge_gaps(x.copy(), y.copy(), th.copy(), have, 45, 0.01, excused=excused)
     assert valid.all()
+
+
+def test_a_hide_is_bridged_by_its_chord_without_rates_across_hides() -> None:
+    # Still until frame 20, hidden 20..60, then pushed off at 1 mm a frame.
+    n = 80
+    f = np.arange(n)
+    x = 0.2 + np.where(f > 60, (f - 60) * 0.001, 0.0)
+    y, th = np.zeros(n), np.zeros(n)
+    have = (f < 20) | (f > 60)
+    excused = ~have
+    swung = x.copy()
+    bridge_gaps(swung, y.copy(), th.copy(), have, 10, 0.01, excused=excused)
+    chord = x.copy()
+    bridge_gaps(
+        chord, y.copy(), th.copy(), have, 10, 0.01, excused=excused, rates_across_hides=False
+    )
+    # The end rate bends the bridge back behind where the box stood: it seems to move early.
+    assert swung[20:61].min() < 0.2 - 0.003
+    np.testing.assert_allclose(chord[19:62], np.linspace(chord[19], chord[61], 43), atol=1e-12)
+    assert chord[20:61].min() >= 0.2 and chord[20:61].max() <= x[61]
