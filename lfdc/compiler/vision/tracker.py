@@ -389,8 +389,8 @@ class ObjectTracker:
                 self.spec.static_gap_tolerance_m,
                 period,
                 excused=covered,
-                # An object moves only when pushed, at no time its hide's ends tell: the rates
-                # there would swing a box pushed off just after the hand left back first.
+                # An object moves only when pushed, and its hide's ends do not say when: their
+                # rates would swing a box pushed off just after the hand left backwards first.
                 rates_across_hides=False,
             )
             _hold_ends(x, y, th, valid, covered, redo)
