@@ -136,21 +136,16 @@ def track_video(
         need_full = True
         size = (reader.width, reader.height)
         n = zone_frames = 0
-
-        def marker_search(n: int, frame: np.ndarray) -> tuple[bool, Callable[[], MarkerDetections]]:
-            """Frame ``n``'s marker search: the whole frame now and then and after a loss,
-            else only windows around each robot's predicted position."""
-            if need_full or n % spec.full_search_every == 0:
-                return True, partial(markers.detect, cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
-            # Only the search windows are converted to grey: most of a frame is never read.
-            regions = robots.search_regions(n, half_px, frame.shape[:2]) + corner_rois
-            return False, partial(markers.detect_in, frame, regions)
-
-        frames = reader.frames()
-        frame = next(frames)  # an empty video raises VideoError here
-        full, search = marker_search(0, frame)
-        job = marker_thread.submit(search) if marker_thread else None
-        while frame is not None:
+        for frame in reader.frames():
+            full = need_full or n % spec.full_search_every == 0
+            shape = frame.shape[:2]
+            if full:
+                search = partial(markers.detect, cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+            else:
+                # Only the search windows are converted to grey: most of a frame is never read.
+                search = partial(
+                    markers.detect_in, frame, robots.search_regions(n, half_px, shape) + corner_rois
+                )
             with_zones = n % spec.zone_every == 0
             zone_frames += with_zones
             # Robots as of the last frame: their bodies are left out of the occluder grid.
@@ -160,31 +155,24 @@ def track_video(
                 fit = fitter.fit(found)
                 if fit is not None:
                     h = normalise((1 - alpha) * h + alpha * fit[0])
-                corner_rois = _corner_regions(
-                    found, fitter.corner_ids, spec.roi_margin_px, frame.shape[:2]
-                )
+                corner_rois = _corner_regions(found, fitter.corner_ids, spec.roi_margin_px, shape)
                 dets = detector.detect(frame, h, with_zones=with_zones)
                 occluders.update(n, frame, h, robots_xy)
             else:
+                job = marker_thread.submit(search)
                 dets = detector.detect(frame, h, with_zones=with_zones)
                 occluders.update(n, frame, h, robots_xy)  # the marker search takes longer
                 found = job.result()
             seen, robots_missing, lost = robots.update(n, found.ids, found.corners_px, h)
             need_full = lost
-            q["full_search"].append(full)
-            q["corners_seen"].append(fitter.corners_seen(found) if full or per_frame else -1)
-            q["robots_observed"].append(seen)
-            # The next frame's markers are searched while this frame's objects are tracked.
-            frame = next(frames, None)
-            if frame is not None:
-                full, search = marker_search(n + 1, frame)
-                if marker_thread is not None:
-                    job = marker_thread.submit(search)
             obj_dets = [d for d in dets if d.kind == "object"]
             for d in dets:
                 if d.kind == "zone":
                     zones.add(d)
             n_full, n_part, n_missed = objects.update(n, obj_dets, occluders)
+            q["full_search"].append(full)
+            q["corners_seen"].append(fitter.corners_seen(found) if full or per_frame else -1)
+            q["robots_observed"].append(seen)
             q["objects_observed"].append(n_full)
             q["objects_partial"].append(n_part)
             q["tracks_missing"].append(n_missed + robots_missing)
