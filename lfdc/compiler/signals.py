@@ -267,7 +267,12 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     bodies = [
         square_vertices(rx[:, j], ry[:, j], rth[:, j], settings.robot_size_m) for j in range(n_r)
     ]
-    hidden = [tracks.objects[idx].occluded for idx in objects]  # under an occluder
+    # Positions an occluder or a partial view left to interpolation: what a signal does
+    # there is the interpolation's, not the demonstration's.
+    hidden = [
+        tracks.objects[idx].occluded | (tracks.objects[idx].valid & ~tracks.objects[idx].observed)
+        for idx in objects
+    ]
     oxy = np.zeros((t, n_o, 2))
     oth = np.full((t, n_o), np.nan)
     ovis = np.zeros((t, n_o), dtype=bool)

@@ -171,3 +171,46 @@ def test_a_hide_is_bridged_by_its_chord_without_rates_across_hides() -> None:
     assert swung[20:61].min() < 0.2 - 0.003
     np.testing.assert_allclose(chord[19:62], np.linspace(chord[19], chord[61], 43), atol=1e-12)
     assert chord[20:61].min() >= 0.2 and chord[20:61].max() <= x[61]
+
+
+def _track(rows: dict[int, tuple[float, float, bool]], area: float = 0.0064):
+    from lfdc.compiler.vision.filters import ConstantVelocityKalman
+    from lfdc.compiler.vision.tracker import _Track
+
+    t = _Track(0, "yellow", ConstantVelocityKalman(0.3, 0.3, dt=1 / FPS), min(rows))
+    for f, (x, y, partial) in rows.items():
+        t.rows[f] = (x, y, 0.0, partial)
+        if not partial:
+            t.areas.append(area)
+            t.row_area[f] = area
+    return t
+
+
+def test_an_object_seen_by_turns_is_one_track_and_two_objects_are_two() -> None:
+    from lfdc.compiler.vision.tracker import _rejoin
+
+    # An 8 cm box, whole until a hand comes over it at frame 20; the piece showing beside
+    # the hand began a track of its own 4 cm off, and the box's own track took it back
+    # (whole) at frame 60. Both tracks span frames 0-99.
+    box = {f: (0.30, 0.30, 20 <= f < 60) for f in range(100)}
+    piece = {f: (0.34, 0.30, False) for f in range(20, 60)}
+    (one,) = _rejoin([_track(box), _track(piece)], 0.06)
+    assert sorted(one.rows) == list(range(100))
+    assert not any(partial for *_, partial in one.rows.values())  # whole beats partial
+    assert one.rows[40][0] == 0.34
+    # A second box of the colour, seen whole beside the first at the same time.
+    other = {f: (0.34, 0.30, False) for f in range(15, 60)}
+    assert len(_rejoin([_track(box), _track(other)], 0.06)) == 2
+
+
+def test_small_sightings_are_judged_against_the_nearest_ones() -> None:
+    from lfdc.compiler.vision.tracker import _flag_small_sightings
+
+    # Uneven light: the outline reads 16 % small in one corner of the table, where the box
+    # stands for the first 300 frames, then whole; a sliver at frame 450 is 40 % of it.
+    t = _track({f: (0.3, 0.3, False) for f in range(600)})
+    for f in range(300):
+        t.row_area[f] = 0.84 * 0.0064
+    t.row_area[450] = 0.4 * 0.0064
+    _flag_small_sightings(t, 0.85, None)
+    assert [f for f, row in t.rows.items() if row[3]] == [450]

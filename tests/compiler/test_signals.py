@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -95,3 +96,20 @@ def test_a_slow_drift_is_motion_only_with_a_robot_by_the_object() -> None:
     fast = 0.4 + 0.1 * np.clip((np.arange(n) - 40) / 60, 0, 1)  # 5 cm/s: a leader drives itself
     alone = compute_signals(_one_robot_one_box(fast, 0.1), CompileSettings())
     assert alone.object_moving[50:90, 0].all()
+
+
+def test_a_contact_is_held_through_frames_only_interpolated() -> None:
+    """Frames of a partial view, bridged from the whole sightings around them, are the
+    interpolation's: a contact on both sides of them stays on through them."""
+    n = 60
+    robot_x = 0.3 - 0.025 - 0.02  # the robot's front touches the box's left side
+    box_x = np.full(n, 0.3)
+    box_x[25:35] += 0.004  # the bridge of a push seen in part drifts 4 mm off the robot
+    tracks = _one_robot_one_box(box_x, robot_x)
+    assert compute_signals(tracks, CompileSettings()).contact[25:35, 0, 0].sum() < 10
+    box = tracks.objects[0]
+    seen = box.observed.copy()
+    seen[25:35] = False
+    bridged = replace(box, observed=seen, partial=~seen)
+    held = compute_signals(replace(tracks, objects=(bridged,)), CompileSettings())
+    assert held.contact[:, 0, 0].all()

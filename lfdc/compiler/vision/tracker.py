@@ -4,8 +4,8 @@ Robots carry their identity (the marker id), so their tracker only gates out imp
 jumps (a misread id) and predicts where to look next. Objects of one colour look alike, so
 each frame's detections are assigned to the predicted tracks with the Hungarian method
 (``scipy.optimize.linear_sum_assignment``) on table distance, gated; a track survives
-missed frames on its prediction, and tracks that end and restart at the same place are
-joined afterwards. Short dropouts are bridged by interpolation (the video is offline),
+missed frames on its prediction, and tracks of one colour that see an object by turns
+(never both whole in one frame, handing over where it was) are joined afterwards. Short dropouts are bridged by interpolation (the video is offline),
 and so are dropouts of any length that an occluder (a hand, see
 :mod:`~lfdc.compiler.vision.occluders`) explains: a hidden object has not left.
 """
@@ -18,6 +18,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.ndimage import median_filter
 from scipy.optimize import linear_sum_assignment
 
 from lfdc.compiler.tracks import ObjectTrack, RobotTrack, wrap_angle
@@ -40,6 +41,7 @@ _HELD_AREA_RATIO = 0.97  # beside an occluder, trusted only when whole (area noi
 # How far an object may be pushed while hidden, per second hidden and at most.
 _HIDDEN_SPEED_MPS = 0.3
 _HIDDEN_REACH_M = 0.15
+_USUAL_AREA_SIGHTINGS = 121  # whole sightings an area is judged against, about 4 s
 MIN_CLEAR_SIGHTINGS = 5  # fewer clear of every outline: judge from all
 _BIG = 1e6
 
@@ -355,7 +357,7 @@ class ObjectTracker:
             ),
             key=lambda t: t.first,
         )
-        tracks = _rejoin(tracks, self.spec.gate_m, self.spec.partial_margin_frames + 5)
+        tracks = _rejoin(tracks, self.spec.gate_m)
         for t in tracks:
             _flag_small_sightings(t, self.spec.partial_area_ratio, occluders)
         out = []
@@ -514,17 +516,27 @@ def _special_kind(table: ObjectProfile, colour: str, shape: str) -> str:
 
 
 def _flag_small_sightings(t: _Track, ratio: float, occluders: OccluderMap | None) -> None:
-    """Mark as partial the sightings beside an occluder that are much smaller than the
-    track's median: judged live against the sightings so far, a track born half under a
-    hand took its first, small sightings for whole."""
-    if occluders is None or not occluders.masks or not t.row_area:
+    """Mark as partial the sightings smaller than the usual by ``ratio``, or beside an
+    occluder by the live tracker's stricter ratio there: judged live against the sightings
+    so far, a track born half hidden (under a hand, or a hand of nearly its colour that
+    the occluder map misses) took its first, small sightings for whole, and their centres
+    are centimetres off. The usual is the median of the nearest sightings, before and
+    after: uneven light makes an object's outline 15 % smaller in one corner than another.
+    """
+    if not t.row_area:
         return
-    usual = float(np.median(list(t.row_area.values())))
-    reach = 0.71 * math.sqrt(usual) + _TOUCH_M
-    for f, area in t.row_area.items():
-        x, y, _, partial = t.rows.get(f, (0.0, 0.0, 0.0, True))
-        if not partial and area < ratio * usual and occluders.covers(f, x, y, reach):
-            t.rows[f] = (*t.rows[f][:3], True)
+    frames = sorted(t.row_area)
+    areas = np.array([t.row_area[f] for f in frames])
+    usual = median_filter(areas, size=_USUAL_AREA_SIGHTINGS, mode="nearest")
+    for f, area, typical in zip(frames, areas, usual, strict=True):
+        row = t.rows.get(f)
+        if row is None or row[3] or area >= _HELD_AREA_RATIO * typical:
+            continue
+        reach = 0.71 * math.sqrt(typical) + _TOUCH_M
+        if area < ratio * typical or (
+            occluders is not None and occluders.covers(f, row[0], row[1], reach)
+        ):
+            t.rows[f] = (*row[:3], True)
 
 
 def _longest_clean_run(t: _Track) -> int:
@@ -537,30 +549,39 @@ def _longest_clean_run(t: _Track) -> int:
     return best
 
 
-def _rejoin(tracks: list[_Track], gate_m: float, overlap: int) -> list[_Track]:
-    """Join a track that starts where an earlier one of its colour ended (hidden, then
-    back), or up to ``overlap`` frames before it ended (the earlier one was only seen in
-    part by then: a piece of the object kept it alive while the rest began a new track)."""
+def _rejoin(tracks: list[_Track], gate_m: float) -> list[_Track]:
+    """Join tracks of one colour that are one object seen by turns: never both seen whole
+    in the same frame, and where one was last seen whole is within the gate, widened by
+    the object's reach, of where the other was first. That is an object hidden and back,
+    one whose pieces either side of a hand began a track each, or one that was pushed out
+    of its track's reach while hidden and found again by it later."""
     out: list[_Track] = []
     for t in tracks:
+        whole = [f for f, row in t.rows.items() if not row[3]]
+        start = t.rows[min(whole, default=min(t.rows))]
         first = min(t.rows)
-        start = t.rows[first]
         best = None
         for prev in out:
-            end_f = max(prev.rows)
-            if prev.colour != t.colour or end_f - first >= overlap:
-                continue
-            before = [f for f in prev.rows if f < first]
-            if not before or any(not prev.rows[f][3] for f in prev.rows if f >= first):
+            if prev.colour != t.colour or any(
+                f in prev.rows and not prev.rows[f][3] for f in whole
+            ):
                 continue  # both seen whole at once: two objects
-            end = prev.rows[max(before)]
-            if math.hypot(start[0] - end[0], start[1] - end[1]) <= gate_m:
+            before = [f for f in prev.rows if f < first]
+            if not before:
+                continue
+            # Its last whole sighting: a partial row is the filter's guess, which the sliver
+            # of it an occluder left showing last may have pulled centimetres off.
+            end = prev.rows[max((f for f in before if not prev.rows[f][3]), default=max(before))]
+            reach = max(prev.reach_m(), t.reach_m())
+            if math.hypot(start[0] - end[0], start[1] - end[1]) <= gate_m + reach:
                 best = prev
         if best is None:
             out.append(t)
             continue
-        # Where both have a row, the newer track's is kept: the older one saw only a part.
-        best.rows.update(t.rows)
+        # Where both have a row, a whole sighting beats a partial one, else the newer's.
+        for f, row in t.rows.items():
+            if f not in best.rows or best.rows[f][3] or not row[3]:
+                best.rows[f] = row
         best.sightings.extend(t.sightings)
         best.row_area.update(t.row_area)
     return out
