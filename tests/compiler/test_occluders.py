@@ -212,5 +212,28 @@ def test_small_sightings_are_judged_against_the_nearest_ones() -> None:
     for f in range(300):
         t.row_area[f] = 0.84 * 0.0064
     t.row_area[450] = 0.4 * 0.0064
+    # A track born of a sliver: the first six sightings grow to whole as a hand the
+    # occluder map missed slides off it.
+    for f, share in enumerate((0.2, 0.35, 0.5, 0.6, 0.7, 0.8)):
+        t.row_area[f] = share * 0.84 * 0.0064
     _flag_small_sightings(t, 0.85, None)
-    assert [f for f, row in t.rows.items() if row[3]] == [450]
+    assert [f for f, row in t.rows.items() if row[3]] == [0, 1, 2, 3, 4, 5, 450]
+
+
+def test_seen_in_part_from_the_first_frame_it_stood_where_it_is_first_seen_whole() -> None:
+    from lfdc.compiler.vision.tracker import _hold_ends
+
+    n = 30
+    x = np.full(n, 0.30)
+    x[:6] = np.linspace(0.27, 0.295, 6)  # the filter following the visible part
+    y, th = np.zeros(n), np.zeros(n)
+    partial = np.zeros(n, bool)
+    partial[:6] = True
+    valid = ~partial
+    _hold_ends(x, y, th, valid, np.zeros(n, bool), partial)
+    assert valid.all() and np.all(x == 0.30)
+    # Partial only from frame 2 on, after two frames unseen: it is not held back.
+    late = partial & (np.arange(n) >= 2)
+    valid = ~partial
+    _hold_ends(np.full(n, 0.30), y, th, valid, np.zeros(n, bool), late)
+    assert not valid[:6].any()

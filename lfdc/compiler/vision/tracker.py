@@ -18,7 +18,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.ndimage import median_filter
+from numpy.lib.stride_tricks import sliding_window_view
 from scipy.optimize import linear_sum_assignment
 
 from lfdc.compiler.tracks import ObjectTrack, RobotTrack, wrap_angle
@@ -448,8 +448,9 @@ def _hold_ends(
 ) -> None:
     """Hold a track's first and last valid pose, in place, over the hidden or partly hidden
     frames just before (back to the first frame) and after it when an occluder covered any
-    of them: an object under a hand stays put (the filter's estimate would follow the
-    visible part's centre)."""
+    of them, or when they are all partial and reach the video's first or last frame: an
+    object under a hand stays put (the filter's estimate would follow the visible part's
+    centre)."""
     idx = np.flatnonzero(valid)
     if not idx.size:
         return
@@ -461,8 +462,10 @@ def _hold_ends(
             f += step
         # Before its first sighting only when hidden since the video began: otherwise the
         # spot was seen empty before the hand came, and it appears when it is first seen
-        # (as it leaves when the spot is first seen empty).
-        if run and covered[run].any() and (step == 1 or run[-1] == 0):
+        # (as it leaves when the spot is first seen empty). Seen in part from the video's
+        # first frame or to its last, it was there all along, whatever hid the rest.
+        edge = run and run[-1] in (0, len(valid) - 1) and partial[run].all()
+        if run and (edge or (covered[run].any() and (step == 1 or run[-1] == 0))):
             x[run], y[run], theta[run] = x[end], y[end], theta[end]
             valid[run] = True
 
@@ -527,7 +530,7 @@ def _flag_small_sightings(t: _Track, ratio: float, occluders: OccluderMap | None
         return
     frames = sorted(t.row_area)
     areas = np.array([t.row_area[f] for f in frames])
-    usual = median_filter(areas, size=_USUAL_AREA_SIGHTINGS, mode="nearest")
+    usual = _nearest_median(areas, _USUAL_AREA_SIGHTINGS)
     for f, area, typical in zip(frames, areas, usual, strict=True):
         row = t.rows.get(f)
         if row is None or row[3] or area >= _HELD_AREA_RATIO * typical:
@@ -537,6 +540,17 @@ def _flag_small_sightings(t: _Track, ratio: float, occluders: OccluderMap | None
             occluders is not None and occluders.covers(f, row[0], row[1], reach)
         ):
             t.rows[f] = (*row[:3], True)
+
+
+def _nearest_median(values: np.ndarray, count: int) -> np.ndarray:
+    """The median of the ``count`` values nearest each (a window shifted, not padded, at
+    the ends: a track's first sightings are its most doubtful)."""
+    n = len(values)
+    if n <= count:
+        return np.full(n, np.median(values))
+    medians = np.median(sliding_window_view(values, count), axis=1)
+    start = np.clip(np.arange(n) - count // 2, 0, n - count)
+    return medians[start]
 
 
 def _longest_clean_run(t: _Track) -> int:
