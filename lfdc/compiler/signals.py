@@ -191,6 +191,45 @@ def robot_object_gap(
     return np.where(obj.valid, gap, np.nan)
 
 
+def follow_pushers(
+    xy: np.ndarray, hidden: np.ndarray, gap: np.ndarray, robot_xy: np.ndarray
+) -> bool:
+    """Re-bridge, in place, each hide (``hidden`` run) an object moved across: it stood
+    where it was last seen until a robot reached it, then went with that robot to where it
+    was next seen, as objects move only when pushed. The tracker's chord has it drift off
+    from the start and the robot catch up late: a contact begun under a hand would start
+    when the hand left. ``gap`` (T, R) is the object's gap to each robot along the chord;
+    the pusher is the robot by it when it is seen again that came furthest its way.
+    True if anything changed."""
+    changed = False
+    n = len(xy)
+    for a, b in true_runs(hidden):
+        if a == 0 or b >= n:
+            continue
+        p0, p1 = xy[a - 1].copy(), xy[b].copy()
+        move = p1 - p0
+        dist = float(np.hypot(*move))
+        if dist < 0.003:
+            continue
+        unit = move / dist
+        best: tuple[float, np.ndarray] | None = None
+        for j in range(robot_xy.shape[1]):
+            if not np.isfinite(gap[b, j]) or gap[b, j] > PUSH_REACH_M:
+                continue  # not by it when it was seen again
+            # It starts to move once the robot has come as far as it was short of it.
+            progress = (robot_xy[a - 1 : b + 1, j] - robot_xy[a - 1, j]) @ unit
+            progress -= max(float(gap[a - 1, j]), 0.0)
+            if progress[-1] >= 0.5 * dist and (best is None or progress[-1] > best[0]):
+                best = (float(progress[-1]), progress)
+        if best is None:
+            continue
+        pushed, progress = best
+        share = np.maximum.accumulate(np.clip(progress / pushed, 0.0, 1.0))[1:-1]
+        xy[a:b] = p0 + share[:, None] * move
+        changed = True
+    return changed
+
+
 @dataclass(frozen=True)
 class Signals:
     """Interaction signals of a demo, one row per frame.
@@ -287,6 +326,10 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         footprint = object_footprint(obj, oxy[:, k])
         for j in range(n_r):
             gap[:, j, k] = robot_object_gap(bodies[j], obj, oxy[:, k], footprint)
+        if follow_pushers(oxy[:, k], hidden[k], gap[:, :, k], np.stack([rx, ry], axis=-1)):
+            footprint = object_footprint(obj, oxy[:, k])
+            for j in range(n_r):
+                gap[:, j, k] = robot_object_gap(bodies[j], obj, oxy[:, k], footprint)
         v = speed(obj.x, obj.y, fps)
         spin = angular_speed(oth[:, k], fps) if np.isfinite(oth[:, k]).any() else np.zeros(t)
         # A box turns, or creeps, only when pushed: its outline's angle flickering or its

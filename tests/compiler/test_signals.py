@@ -113,3 +113,23 @@ def test_a_contact_is_held_through_frames_only_interpolated() -> None:
     bridged = replace(box, observed=seen, partial=~seen)
     held = compute_signals(replace(tracks, objects=(bridged,)), CompileSettings())
     assert held.contact[:, 0, 0].all()
+
+
+def test_an_object_pushed_under_a_hand_waits_for_its_pusher() -> None:
+    """A box hidden in frames 20-59 and found 3 cm on; the robot, 1 cm short of it when
+    the hand came, drove on at 1 mm a frame. The box stood until the robot reached it
+    (frame 30): the contact begins then, not when a chord's drift lets the robot catch up."""
+    n = 90
+    f = np.arange(n)
+    robot_x = 0.245 + 0.001 * np.clip(f - 20, 0, 40)
+    box_x = 0.30 + 0.001 * np.clip(f - 30, 0, 30)  # the truth: pushed from frame 30
+    hidden = (f >= 20) & (f < 60)
+    chord = box_x.copy()
+    chord[hidden] = np.interp(f[hidden], [19, 60], [box_x[19], box_x[60]])
+    tracks = _one_robot_one_box(chord, 0.0)
+    robot = replace(tracks.robots[0], x=robot_x)
+    box = replace(tracks.objects[0], observed=~hidden, occluded=hidden)
+    sig = compute_signals(replace(tracks, robots=(robot,), objects=(box,)), CompileSettings())
+    begin = int(np.argmax(sig.contact[:, 0, 0]))
+    assert 27 <= begin <= 30
+    np.testing.assert_allclose(sig.object_xy[:, 0, 0], box_x, atol=1e-3)
