@@ -104,6 +104,15 @@ def test_objects_and_zones_classified_and_located(
 
 
 @pytest.mark.parametrize("footage", ["clean", "heavy"])
+def test_a_square_box_is_sized_square(footage: str, request) -> None:
+    """Its measured sides differ by noise only; split, each face would sit 0.3 mm off."""
+    tracks, scene = request.getfixturevalue(footage)
+    box = next(o for o in tracks.objects if o.colour == "yellow")
+    truth = next(o for o in scene.objects if o.colour == "yellow")
+    assert box.size_m[0] == box.size_m[1] == pytest.approx(truth.size_m, abs=0.001)
+
+
+@pytest.mark.parametrize("footage", ["clean", "heavy"])
 def test_zone_is_static_and_sized_to_its_outline(footage: str, request) -> None:
     # Measured to the outer edge of the painted outline, which blur and uneven light do
     # not move (the edge between outline and pale fill they do).

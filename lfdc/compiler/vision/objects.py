@@ -394,9 +394,15 @@ class ColourShapeDetector:
             return shape, fill, _fold(math.atan2(d[k, 1], d[k, 0]), sym), sym
         long_is_w = rw >= rh
         ang = math.radians(rect_angle_deg) + (0.0 if long_is_w else math.pi / 2)
-        square = abs(rw - rh) < 0.12 * max(rw, rh)
+        square = is_square(rw, rh)
         sym = SYMMETRY_RAD["square" if square else "rectangle"]
         return shape, fill, _fold(ang, sym), sym
+
+
+def is_square(a: float, b: float) -> bool:
+    """Whether a rectangle with these sides is taken for a square: a quarter turn maps it
+    onto itself, and the difference of its measured sides is noise."""
+    return abs(a - b) < 0.12 * max(a, b)
 
 
 def _sides_from_area(shape: str, area_m2: float, aspect: float) -> tuple[float, float]:

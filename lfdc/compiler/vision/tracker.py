@@ -5,9 +5,10 @@ jumps (a misread id) and predicts where to look next. Objects of one colour look
 each frame's detections are assigned to the predicted tracks with the Hungarian method
 (``scipy.optimize.linear_sum_assignment``) on table distance, gated; a track survives
 missed frames on its prediction, and tracks of one colour that see an object by turns
-(never both whole in one frame, handing over where it was) are joined afterwards. Short dropouts are bridged by interpolation (the video is offline),
-and so are dropouts of any length that an occluder (a hand, see
-:mod:`~lfdc.compiler.vision.occluders`) explains: a hidden object has not left.
+(never both whole in one frame, handing over where it was) are joined afterwards. Short
+dropouts are bridged by interpolation (the video is offline), and so are dropouts of any
+length that an occluder (a hand, see :mod:`~lfdc.compiler.vision.occluders`) explains: a
+hidden object has not left.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from lfdc.compiler.vision.filters import (
     unwrap_to,
 )
 from lfdc.compiler.vision.homography import apply_homography
-from lfdc.compiler.vision.objects import ObjectDetection
+from lfdc.compiler.vision.objects import ObjectDetection, is_square
 from lfdc.compiler.vision.occluders import OccluderMap
 from lfdc.compiler.vision.profile import ObjectProfile, TrackingSpec
 
@@ -377,6 +378,11 @@ class ObjectTracker:
             redo &= obs | part
             x[redo], y[redo], th[redo] = np.nan, np.nan, np.nan
             shape, size = _shape_and_size(t, zones)
+            template = table.shapes[shape].template if shape in table.shapes else None
+            if template == "rectangle" and is_square(*size):
+                # Its sides split by noise put each face 0.3 mm off: a contact's millimetre.
+                side = math.sqrt(size[0] * size[1])
+                size = (side, side)
             symmetry = _resolve_mark(th, t)
             period = symmetry if symmetry > 0 else 2 * math.pi
             clean = obs & ~redo
@@ -464,8 +470,10 @@ def _hold_ends(
         # spot was seen empty before the hand came, and it appears when it is first seen
         # (as it leaves when the spot is first seen empty). Seen in part from the video's
         # first frame or to its last, it was there all along, whatever hid the rest.
-        edge = run and run[-1] in (0, len(valid) - 1) and partial[run].all()
-        if run and (edge or (covered[run].any() and (step == 1 or run[-1] == 0))):
+        if not run:
+            continue
+        edge = run[-1] in (0, len(valid) - 1) and partial[run].all()
+        if edge or (covered[run].any() and (step == 1 or run[-1] == 0)):
             x[run], y[run], theta[run] = x[end], y[end], theta[end]
             valid[run] = True
 
