@@ -122,8 +122,11 @@ def test_zone_is_static_and_sized_to_its_outline(footage: str, request) -> None:
     assert zone.size_m == pytest.approx((0.12, 0.12), abs=0.004)
 
 
-def test_pushed_box_heading_follows_truth(clean) -> None:
-    tracks, scene = clean
+@pytest.mark.parametrize("footage", ["clean", "heavy"])
+def test_pushed_box_heading_follows_truth(footage: str, request) -> None:
+    """To a degree, blur and noise included: its edges vote on its angle, not the bounding
+    rectangle of its outline, which snaps to the pixel grid (1.2 and 2 degrees RMS here)."""
+    tracks, scene = request.getfixturevalue(footage)
     truth = next(o for o in scene.objects if o.colour == "yellow")
     track = next(o for o in tracks.objects if o.colour == "yellow")
     sym = track.symmetry_rad
@@ -133,7 +136,7 @@ def test_pushed_box_heading_follows_truth(clean) -> None:
         * sym
         / (2 * math.pi)
     )
-    assert math.degrees(float(np.sqrt(np.mean(d**2)))) <= 2.0
+    assert math.degrees(float(np.sqrt(np.mean(d**2)))) <= 1.0
 
 
 def test_heavy_camera_effects_still_tracked(heavy) -> None:

@@ -265,6 +265,8 @@ class ColourShapeDetector:
                 if second is not None and second.shape != "unknown":
                     seen, outline = second, refined
             shape, fill, theta, sym = seen.shape, seen.fill, seen.theta, seen.symmetry
+            if blend is not None and sym in (SYMMETRY_RAD["square"], SYMMETRY_RAD["rectangle"]):
+                theta = blend.edge_angle(h, ds, seen.centre, theta, sym)
             (cx, cy), area = seen.centre, seen.area_m2
             if kind == "object":
                 if blend is not None:  # m2 per px2: the same outline in table metres and pixels
@@ -428,6 +430,10 @@ def _aspect(moments: dict[str, float]) -> float:
 
 # Below this colour contrast (BGR units, grey removed) an edge's half level is lost in noise.
 MIN_EDGE_CONTRAST = 30.0
+# An edge-angle vote this coherent (1: every edge pixel agrees) and this close to the
+# outline's angle (whose error reaches 6 degrees) refines it.
+_EDGE_COHERENCE = 0.75
+_EDGE_ANGLE_AGREE_RAD = math.radians(6.0)
 _KERNEL = np.ones((3, 3), np.uint8)
 
 
@@ -490,6 +496,43 @@ class _Blend:
         included), alpha in the two pixels around its edge. Unclipped, noise averages out."""
         cover = np.where(self.core, 1.0, np.where(self.near, self.alpha, 0.0))
         return cv2.moments(cover.astype(np.float32))
+
+    def edge_angle(
+        self,
+        h: np.ndarray,
+        downscale: int,
+        centre_m: tuple[float, float],
+        outline_theta: float,
+        symmetry: float,
+    ) -> float:
+        """A box's angle (table radians, folded into ``symmetry``) from the gradient of its
+        coverage along its edges: every edge pixel votes, to a fraction of a pixel, where
+        the outline's bounding rectangle snaps to the working-scale grid (2.3-2.7 degrees
+        RMS on a still 5 cm box, a corner a millimetre off). Edge normals point a quarter
+        turn apart, so four times their angle agrees (Scharr's gradient: Sobel's bends
+        directions by up to a degree). A rectangle takes the quarter turn of its long side,
+        ``outline_theta``. Without clear edges, or with edges of something else in the band
+        (the painted outline of the zone it stands in), the outline's angle stands."""
+        gx = cv2.Scharr(self.alpha, cv2.CV_32F, 1, 0)
+        gy = cv2.Scharr(self.alpha, cv2.CV_32F, 0, 1)
+        band = self.near & ~self.core
+        g = (gx[band] + 1j * gy[band]).astype(np.complex128)
+        power = np.abs(g) ** 2
+        vote = np.sum(g**4 / np.maximum(power, 1e-12))
+        if abs(vote) < _EDGE_COHERENCE * float(np.sum(power)):
+            return outline_theta
+        normal = float(np.angle(vote)) / 4.0
+        # An edge's direction, through the homography at the centre, in table metres.
+        px = apply_homography(np.linalg.inv(h), np.array(centre_m))
+        step = np.array([math.cos(normal + math.pi / 2), math.sin(normal + math.pi / 2)])
+        ends = apply_homography(h, np.array([px, px + downscale * step]))
+        quarter = math.pi / 2
+        angle = _fold(math.atan2(ends[1, 1] - ends[0, 1], ends[1, 0] - ends[0, 0]), quarter)
+        if symmetry > quarter:
+            angle += quarter * round(_fold(outline_theta - angle, symmetry) / quarter)
+        if abs(_fold(angle - outline_theta, quarter)) > _EDGE_ANGLE_AGREE_RAD:
+            return outline_theta
+        return _fold(angle, symmetry)
 
     def outline(self) -> np.ndarray | None:
         """The outline at half coverage (working-scale pixel-centre points), or None."""
