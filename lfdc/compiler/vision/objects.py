@@ -266,7 +266,7 @@ class ColourShapeDetector:
                     seen, outline = second, refined
             shape, fill, theta, sym = seen.shape, seen.fill, seen.theta, seen.symmetry
             if blend is not None and sym in (SYMMETRY_RAD["square"], SYMMETRY_RAD["rectangle"]):
-                theta = blend.edge_angle(h, ds, seen.centre, theta, sym)
+                theta = blend.edge_angle(h, self._inv, ds, seen.centre, theta, sym)
             (cx, cy), area = seen.centre, seen.area_m2
             if kind == "object":
                 if blend is not None:  # m2 per px2: the same outline in table metres and pixels
@@ -500,14 +500,16 @@ class _Blend:
     def edge_angle(
         self,
         h: np.ndarray,
+        to_px: np.ndarray,
         downscale: int,
         centre_m: tuple[float, float],
         outline_theta: float,
         symmetry: float,
     ) -> float:
-        """A box's angle (table radians, folded into ``symmetry``) from the gradient of its
-        coverage along its edges: every edge pixel votes, to a fraction of a pixel, where
-        the outline's bounding rectangle snaps to the working-scale grid (2.3-2.7 degrees
+        """A box's angle (table radians, folded into ``symmetry``; ``h`` maps full-scale
+        pixels to the table, ``to_px`` back) from the gradient of its coverage along its
+        edges: every edge pixel votes, to a fraction of a pixel, where the outline's
+        bounding rectangle snaps to the working-scale grid (2.3-2.7 degrees
         RMS on a still 5 cm box, a corner a millimetre off). Edge normals point a quarter
         turn apart, so four times their angle agrees (Scharr's gradient: Sobel's bends
         directions by up to a degree). A rectangle takes the quarter turn of its long side,
@@ -523,7 +525,7 @@ class _Blend:
             return outline_theta
         normal = float(np.angle(vote)) / 4.0
         # An edge's direction, through the homography at the centre, in table metres.
-        px = apply_homography(np.linalg.inv(h), np.array(centre_m))
+        px = apply_homography(to_px, np.array(centre_m))
         step = np.array([math.cos(normal + math.pi / 2), math.sin(normal + math.pi / 2)])
         ends = apply_homography(h, np.array([px, px + downscale * step]))
         quarter = math.pi / 2
