@@ -308,10 +308,8 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     ]
     # Positions an occluder or a partial view left to interpolation: what a signal does
     # there is the interpolation's, not the demonstration's.
-    hidden = [
-        tracks.objects[idx].occluded | (tracks.objects[idx].valid & ~tracks.objects[idx].observed)
-        for idx in objects
-    ]
+    hidden = [o.occluded | (o.valid & ~o.observed) for o in (tracks.objects[i] for i in objects)]
+    rxy = np.stack([rx, ry], axis=-1)
     oxy = np.zeros((t, n_o, 2))
     oth = np.full((t, n_o), np.nan)
     ovis = np.zeros((t, n_o), dtype=bool)
@@ -326,7 +324,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         footprint = object_footprint(obj, oxy[:, k])
         for j in range(n_r):
             gap[:, j, k] = robot_object_gap(bodies[j], obj, oxy[:, k], footprint)
-        if follow_pushers(oxy[:, k], hidden[k], gap[:, :, k], np.stack([rx, ry], axis=-1)):
+        if follow_pushers(oxy[:, k], hidden[k], gap[:, :, k], rxy):
             footprint = object_footprint(obj, oxy[:, k])
             for j in range(n_r):
                 gap[:, j, k] = robot_object_gap(bodies[j], obj, oxy[:, k], footprint)
@@ -388,7 +386,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         fps=fps,
         robot_ids=tuple(r.robot_id for r in robots),
         object_index=tuple(objects),
-        robot_xy=np.stack([rx, ry], axis=-1),
+        robot_xy=rxy,
         robot_theta=rth,
         robot_velocity=rvel,
         robot_speed=rspeed,

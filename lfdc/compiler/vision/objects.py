@@ -509,12 +509,12 @@ class _Blend:
         """A box's angle (table radians, folded into ``symmetry``; ``h`` maps full-scale
         pixels to the table, ``to_px`` back) from the gradient of its coverage along its
         edges: every edge pixel votes, to a fraction of a pixel, where the outline's
-        bounding rectangle snaps to the working-scale grid (2.3-2.7 degrees
-        RMS on a still 5 cm box, a corner a millimetre off). Edge normals point a quarter
-        turn apart, so four times their angle agrees (Scharr's gradient: Sobel's bends
-        directions by up to a degree). A rectangle takes the quarter turn of its long side,
-        ``outline_theta``. Without clear edges, or with edges of something else in the band
-        (the painted outline of the zone it stands in), the outline's angle stands."""
+        bounding rectangle snaps to the working-scale grid (2.3-2.7 degrees RMS on a still
+        5 cm box, a corner a millimetre off). Edge normals point a quarter turn apart, so
+        four times their angle agrees (Scharr's gradient: Sobel's bends directions by up to
+        a degree). A rectangle takes the quarter turn of its long side, ``outline_theta``.
+        Without clear edges, or with edges of something else in the band (the painted
+        outline of the zone it stands in), the outline's angle stands."""
         gx = cv2.Scharr(self.alpha, cv2.CV_32F, 1, 0)
         gy = cv2.Scharr(self.alpha, cv2.CV_32F, 0, 1)
         band = self.near & ~self.core
