@@ -187,6 +187,8 @@ TRACKING_FIELDS = (
     "robot_tracked",
     "object_sq_m2",
     "object_err_n",
+    "heading_seen_sq_rad2",
+    "robot_seen_n",
 )
 
 
@@ -206,9 +208,12 @@ def tracking_scores(result: CompileResult, truth: DemoGroundTruth) -> np.ndarray
         out[0] += float(
             np.sum((t.x[v] - np.asarray(r.x)[v]) ** 2 + (t.y[v] - np.asarray(r.y)[v]) ** 2)
         )
-        out[1] += float(np.sum(np.angle(np.exp(1j * (t.theta[v] - np.asarray(r.theta)[v]))) ** 2))
+        heading_sq = np.angle(np.exp(1j * (t.theta - np.asarray(r.theta)))) ** 2
+        out[1] += float(np.sum(heading_sq[v]))
         out[2] += int(v.sum())
         out[4] += int(v.sum())
+        out[7] += float(np.sum(heading_sq[t.observed]))
+        out[8] += int(t.observed.sum())
     for o in truth.objects:
         seen = np.asarray(o.visible)
         tracked = [c for c in tracks.objects if c.kind != "zone" and c.colour == o.colour]
@@ -221,6 +226,10 @@ def tracking_scores(result: CompileResult, truth: DemoGroundTruth) -> np.ndarray
         )
         out[6] += int(v.sum())
     return out
+
+
+def _rms_deg(sum_sq: float, n: float) -> float:
+    return round(float(np.degrees(np.sqrt(max(sum_sq, 0.0) / max(n, 1)))), 3)
 
 
 def f1(tp: int, fp: int, fn: int) -> float:
@@ -264,12 +273,16 @@ class Tally:
         }
 
     def _tracking_summary(self) -> dict[str, float]:
-        rsq, hsq, rn, frames, tracked, osq, on = self.tracking
+        rsq, hsq, rn, frames, tracked, osq, on, seen_sq, seen_n = self.tracking
         if frames == 0:
             return {}
         return {
             "robot_pos_rms_mm": round(1000 * float(np.sqrt(rsq / max(rn, 1))), 3),
             "robot_heading_rms_deg": round(float(np.degrees(np.sqrt(hsq / max(rn, 1)))), 3),
+            # Split: frames with the marker seen, and frames bridged across a hide (a hand
+            # over the robot), where the heading is the bridge's guess.
+            "robot_heading_rms_deg_seen": _rms_deg(seen_sq, seen_n),
+            "robot_heading_rms_deg_bridged": _rms_deg(hsq - seen_sq, rn - seen_n),
             "robot_frames_tracked": round(float(tracked / frames), 4),
             "object_pos_rms_mm": round(1000 * float(np.sqrt(osq / max(on, 1))), 3),
         }

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lfdc.compiler.signals import Signals
+from lfdc.compiler.tracks import lead_in_frames
 
 KeypointType = str  # object_robot | object_object | robot_robot | behaviour_trigger
 
@@ -77,7 +78,7 @@ def find_keypoints(sig: Signals) -> list[DemoKeypoint]:
                 )
     for k, oname in enumerate(objects):
         for frame, on in _changes(sig.object_visible[:, k]):
-            if frame > 0:
+            if frame >= lead_in_frames(sig.fps) or not on:
                 kps.append(
                     DemoKeypoint(frame, "behaviour_trigger", "appear" if on else "leave", (oname,))
                 )
@@ -94,6 +95,6 @@ def find_keypoints(sig: Signals) -> list[DemoKeypoint]:
 def appearance_frame(sig: Signals, k: int) -> int | None:
     """The frame object ``k`` appears in, if it was absent at the start (an intruder)."""
     visible = sig.object_visible[:, k]
-    if visible[: max(1, int(sig.fps * 0.2))].any() or not visible.any():
+    if visible[: lead_in_frames(sig.fps)].any() or not visible.any():
         return None
     return int(np.argmax(visible))

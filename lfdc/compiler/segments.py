@@ -1,8 +1,9 @@
 """Per-robot segments of a demo and the features the skill classifier reads.
 
 A robot's timeline is cut at every keypoint it takes part in, at every change of its own
-motion (starts, stops, reverses) and at every behaviour trigger; each piece becomes one
-:class:`RobotSegment` with a feature vector (the paper's theta_r summarised over the piece).
+motion (starts, stops, reverses, slows to a creep or a crawl) and at every behaviour
+trigger; each piece becomes one :class:`RobotSegment` with a feature vector (the paper's
+theta_r summarised over the piece).
 The decision tree of :mod:`lfdc.compiler.classifier` labels the pieces; consecutive pieces
 with the same label and target merge into one segment.
 """
@@ -19,6 +20,7 @@ from lfdc.compiler.keypoints import DemoKeypoint
 from lfdc.compiler.signals import Signals, debounce
 
 SLOW_MPS = 0.06  # below this a moving robot is creeping (move to contact, pushing)
+CRAWL_MPS = 0.03  # ... and below this it is turning on the spot or pressing on
 
 FEATURES: tuple[str, ...] = (
     "contact_start",
@@ -78,8 +80,11 @@ def _cuts_for(sig: Signals, j: int, keypoints: list[DemoKeypoint], min_frames: i
     backward = debounce((sig.robot_forward[:, j] < -0.01) & moving, min_frames)
     # Creeping in to touch is slower than driving to the approach point.
     slow = debounce((sig.robot_speed[:, j] < SLOW_MPS) & moving, min_frames)
+    # Barely driving: turning on the spot to face the object, or pressing into it. Where a
+    # demonstrator's approach hands over to its move to contact (no keypoint marks it).
+    crawl = debounce((sig.robot_speed[:, j] < CRAWL_MPS) & moving, min_frames)
     near = sig.near[:, j, :].any(axis=1) if sig.near.shape[2] else None
-    for series in (moving, backward, slow, near):
+    for series in (moving, backward, slow, crawl, near):
         if series is None:
             continue
         cuts.update(int(f) for f in np.flatnonzero(np.diff(series.astype(np.int8))) + 1)

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import median_filter
+from scipy.ndimage import binary_dilation, median_filter
 
 from lfdc.compiler.tracks import ObjectTrack, Tracks
 from lfdc.dsl.header import CompileSettings
@@ -20,7 +20,9 @@ from lfdc.geometry import convex_polygon_distance
 from lfdc.series import true_runs
 
 TURNING_RAD_S = 0.25  # an object turning faster than this is moving
+MAX_TURN_RAD_S = 7.5  # ... and no push turns one faster than this (pivoting: 5)
 PUSH_REACH_M = 0.05  # ... when a robot is this close to push it
+HIDE_MARGIN_FRAMES = 3  # frames either side of a hide whose sightings are suspect
 
 
 def fill_gaps(values: np.ndarray) -> np.ndarray:
@@ -60,12 +62,17 @@ def angular_speed(theta: np.ndarray, fps: float, half_window: int = 15) -> np.nd
     object (a zone's painted border of the same colour): it jumps by up to ~0.15 rad, for a
     few frames at a time, while the object stands still. The median removes short jumps and
     the one-second difference spreads the rest below :data:`TURNING_RAD_S`, which a pushed
-    turn (0.4 rad/s and more in the demonstrations) clears.
+    turn (0.4 rad/s and more in the demonstrations) clears. A longer-lived jump (an outline
+    joined by its zone's border for half a second, 18 degrees off) is faster than any push
+    turns a box, :data:`MAX_TURN_RAD_S`: such steps are taken out before the difference.
     """
     n = len(theta)
     if n < 2:
         return np.zeros(n)
     th = median_filter(fill_gaps(theta), size=9, mode="nearest")
+    step = np.diff(th)
+    step[np.abs(step) > MAX_TURN_RAD_S / fps] = 0.0
+    th = np.concatenate(([0.0], np.cumsum(step)))
     idx = np.arange(n)
     lo, hi = np.maximum(idx - half_window, 0), np.minimum(idx + half_window, n - 1)
     return np.abs(th[hi] - th[lo]) * fps / (hi - lo)
@@ -91,20 +98,26 @@ def debounce(mask: np.ndarray, min_frames: int) -> np.ndarray:
     return out
 
 
-def hold_through(mask: np.ndarray, unseen: np.ndarray) -> np.ndarray:
+def hold_through(mask: np.ndarray, unseen: np.ndarray, only: bool | None = None) -> np.ndarray:
     """``mask`` with each run of ``unseen`` frames set to the value on both sides of it,
-    when that is the same: what changes and changes back while an occluder hides the
-    object is the interpolation's doing, not the demonstration's. A run the value differs
-    across keeps its one change; a run at either end takes the value on its seen side."""
+    when that is the same (and is ``only``, if given): what changes and changes back while
+    an occluder hides the object is the interpolation's doing, not the demonstration's. A
+    run the value differs across keeps its one change; a run at either end takes the value
+    on its seen side."""
     out = np.asarray(mask, dtype=bool).copy()
     n = len(out)
     for a, b in true_runs(unseen):
         before = out[a - 1] if a > 0 else None
         after = out[b] if b < n else None
         side = [v for v in (before, after) if v is not None]
-        if side and all(v == side[0] for v in side):
+        if side and all(v == side[0] for v in side) and (only is None or side[0] == only):
             out[a:b] = side[0]
     return out
+
+
+def _widen(frames: np.ndarray) -> np.ndarray:
+    """``frames`` and the ``HIDE_MARGIN_FRAMES`` either side of each run of them."""
+    return binary_dilation(frames, iterations=HIDE_MARGIN_FRAMES) if frames.any() else frames
 
 
 def hysteresis(values: np.ndarray, on_below: float, off_above: float) -> np.ndarray:
@@ -309,6 +322,12 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     # Positions an occluder or a partial view left to interpolation: what a signal does
     # there is the interpolation's, not the demonstration's.
     hidden = [o.occluded | (o.valid & ~o.observed) for o in (tracks.objects[i] for i in objects)]
+    # The frames either side of a hide too: a sighting as a hand leaves is still off by
+    # millimetres (its blurred edge, a part still under it), and a robot under the hand
+    # drifts on its bridge. Contacts and proximity only hold on through these frames, for
+    # a robot may truly reach an object, or another robot, unseen.
+    held = [_widen(h) for h in hidden]
+    robot_held = [_widen(r.valid & ~r.observed) for r in robots]
     rxy = np.stack([rx, ry], axis=-1)
     oxy = np.zeros((t, n_o, 2))
     oth = np.full((t, n_o), np.nan)
@@ -339,7 +358,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         slow = (v > settings.motion_speed_mps / 2) | (spin > TURNING_RAD_S)
         omoving[:, k] = hold_through(
             debounce(((slow & pushed) | (v > settings.motion_speed_mps)) & ovis[:, k], min_frames),
-            hidden[k],
+            held[k],
         )
 
     # Hysteresis at the camera's resolution (~1.3 mm a pixel in the simulator's footage):
@@ -354,6 +373,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
             contact[:, j, k] = hold_through(
                 debounce(hysteresis(g, on_at, off_at), min_frames), hidden[k]
             )
+            contact[:, j, k] = hold_through(contact[:, j, k], held[k] | robot_held[j], only=True)
             near[:, j, k] = debounce(hysteresis(g, near_m, near_m + 0.01), min_frames)
 
     robot_near = np.zeros((t, n_r, n_r), dtype=bool)
@@ -362,6 +382,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         for b in range(a + 1, n_r):
             d = np.hypot(rx[:, a] - rx[:, b], ry[:, a] - ry[:, b])
             m = debounce(hysteresis(d, prox, prox * 1.2), min_frames)
+            m = hold_through(m, robot_held[a] | robot_held[b], only=True)
             robot_near[:, a, b] = robot_near[:, b, a] = m
 
     object_contact = np.zeros((t, n_o, n_o), dtype=bool)
@@ -371,7 +392,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
             reach = (max(oa.size_m) + max(ob.size_m)) / 2
             d = np.hypot(*(oxy[:, a] - oxy[:, b]).T) - reach
             m = debounce(hysteresis(d, on_at, off_at), min_frames) & ovis[:, a] & ovis[:, b]
-            m = hold_through(m, hidden[a] | hidden[b])
+            m = hold_through(m, held[a] | held[b])
             object_contact[:, a, b] = object_contact[:, b, a] = m
 
     in_zone = np.zeros((t, n_o, len(zones)), dtype=bool)
@@ -380,7 +401,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         hw, hh = zone.size_m[0] / 2, zone.size_m[1] / 2
         for k in range(n_o):
             inside = (np.abs(oxy[:, k, 0] - zx) <= hw) & (np.abs(oxy[:, k, 1] - zy) <= hh)
-            in_zone[:, k, z] = hold_through(debounce(inside & ovis[:, k], min_frames), hidden[k])
+            in_zone[:, k, z] = hold_through(debounce(inside & ovis[:, k], min_frames), held[k])
 
     return Signals(
         fps=fps,

@@ -304,3 +304,10 @@ def wrap_angle(a: np.ndarray | float) -> np.ndarray:
     """Angles wrapped to (-pi, pi]."""
     w = np.mod(np.asarray(a, dtype=np.float64) + math.pi, 2 * math.pi) - math.pi
     return np.where(w == -math.pi, math.pi, w)
+
+
+def lead_in_frames(fps: float) -> int:
+    """Frames at a video's start (half a second) in which what is first seen was there all
+    along: the camera began on it, or a hand was lifting off it. An appearance that early
+    cannot be told from either, so none is made of it."""
+    return max(1, int(fps * 0.5))

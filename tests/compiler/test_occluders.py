@@ -230,10 +230,22 @@ def test_seen_in_part_from_the_first_frame_it_stood_where_it_is_first_seen_whole
     partial = np.zeros(n, bool)
     partial[:6] = True
     valid = ~partial
-    _hold_ends(x, y, th, valid, np.zeros(n, bool), partial)
+    _hold_ends(x, y, th, valid, np.zeros(n, bool), partial, lead_in=6)
     assert valid.all() and np.all(x == 0.30)
-    # Partial only from frame 2 on, after two frames unseen: it is not held back.
-    late = partial & (np.arange(n) >= 2)
-    valid = ~partial
-    _hold_ends(np.full(n, 0.30), y, th, valid, np.zeros(n, bool), late)
-    assert not valid[:6].any()
+
+
+@pytest.mark.parametrize(("first_seen", "held"), [(2, True), (5, True), (6, False), (12, False)])
+def test_first_seen_in_the_lead_in_it_was_there_from_the_start(first_seen: int, held: bool) -> None:
+    """Unseen for a few frames, then partial, then whole: within the lead-in (a hand the
+    occluder map missed lifting off it) it is held back to frame 0; later it appears."""
+    from lfdc.compiler.vision.tracker import _hold_ends
+
+    n = 40
+    x = np.full(n, 0.30)
+    y, th = np.zeros(n), np.zeros(n)
+    partial = np.zeros(n, bool)
+    partial[first_seen : first_seen + 4] = True
+    valid = np.arange(n) >= first_seen + 4
+    _hold_ends(x, y, th, valid, np.zeros(n, bool), partial, lead_in=6)
+    assert bool(valid[0]) is held
+    assert valid[first_seen + 4 :].all()

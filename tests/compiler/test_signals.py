@@ -9,6 +9,8 @@ import numpy as np
 
 from lfdc.compiler.keypoints import _changes
 from lfdc.compiler.signals import (
+    TURNING_RAD_S,
+    angular_speed,
     compute_signals,
     debounce,
     hold_through,
@@ -53,6 +55,18 @@ def test_hold_through_keeps_only_changes_seen_across_a_hide() -> None:
     hidden[:] = False
     hidden[20:30] = True  # the contact ends under the hand: that change stays
     assert len(_changes(hold_through(contact, hidden))) == len(_changes(contact))
+
+
+def test_an_outline_jumping_for_half_a_second_is_not_a_turn() -> None:
+    """A still box's outline joined by its zone's border reads 18 degrees off for 16 frames,
+    twice; a box pivoting on a corner turns 22 degrees in 5 frames. Only the pivot turns."""
+    theta = np.full(120, math.radians(-20.0))
+    theta[30:46] = theta[60:76] = math.radians(-0.1)
+    assert angular_speed(theta, 30.0).max() < TURNING_RAD_S
+    pivot = np.full(120, math.radians(-3.0))
+    pivot[60:] = math.radians(-25.0)
+    pivot[60:65] = np.radians(np.linspace(-7.0, -25.0, 5))
+    assert angular_speed(pivot, 30.0)[62] > TURNING_RAD_S
 
 
 def test_a_one_frame_glitch_is_not_motion() -> None:
@@ -133,3 +147,33 @@ def test_an_object_pushed_under_a_hand_waits_for_its_pusher() -> None:
     begin = int(np.argmax(sig.contact[:, 0, 0]))
     assert 27 <= begin <= 30
     np.testing.assert_allclose(sig.object_xy[:, 0, 0], box_x, atol=1e-3)
+
+
+def test_a_contact_is_held_through_a_robots_hide_and_the_sightings_beside_it() -> None:
+    """A robot pushing a box goes under a hand for frames 25-39; its bridge drifts 4 mm
+    off the box, and the box's first sightings after the hide are still 3.5 mm off. The
+    contact holds on through both. A robot that only reaches the box while hidden keeps
+    that contact: it may truly have got there unseen."""
+    n = 70
+    f = np.arange(n)
+    touching = 0.3 - 0.025 - 0.02
+    robot_x = np.full(n, touching)
+    robot_x[25:40] -= 0.004 * np.sin(np.linspace(0, math.pi, 15))
+    box_x = np.full(n, 0.3)
+    box_x[40:42] += 0.0035  # a hand's blurred edge beside the box as it leaves
+    tracks = _one_robot_one_box(box_x, 0.0)
+    hidden = (f >= 25) & (f < 40)
+    robot = replace(tracks.robots[0], x=robot_x, observed=~hidden)
+    box_hidden = (f >= 32) & (f < 40)
+    box = replace(tracks.objects[0], observed=~box_hidden, partial=box_hidden)
+    sig = compute_signals(replace(tracks, robots=(robot,), objects=(box,)), CompileSettings())
+    assert sig.contact[:, 0, 0].all()
+    seen = replace(tracks, robots=(replace(robot, observed=np.ones(n, bool)),))
+    ended = compute_signals(seen, CompileSettings()).contact[:, 0, 0]
+    assert not ended[25:40].all() and not ended[40:42].all()  # the same seen: it did end
+    reach = np.full(n, touching - 0.01)
+    reach[28:37] = touching  # in contact only while hidden
+    sig = compute_signals(
+        replace(tracks, robots=(replace(robot, x=reach),), objects=(box,)), CompileSettings()
+    )
+    assert sig.contact[28:37, 0, 0].all() and not sig.contact[:25, 0, 0].any()

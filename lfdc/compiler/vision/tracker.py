@@ -22,7 +22,7 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy.optimize import linear_sum_assignment
 
-from lfdc.compiler.tracks import ObjectTrack, RobotTrack, wrap_angle
+from lfdc.compiler.tracks import ObjectTrack, RobotTrack, lead_in_frames, wrap_angle
 from lfdc.compiler.vision.filters import (
     ConstantVelocityKalman,
     bridge_gaps,
@@ -401,7 +401,7 @@ class ObjectTracker:
                 # rates would swing a box pushed off just after the hand left backwards first.
                 rates_across_hides=False,
             )
-            _hold_ends(x, y, th, valid, covered, redo)
+            _hold_ends(x, y, th, valid, covered, redo, lead_in_frames(1.0 / self.dt))
             keep = redo & ~valid
             x[keep], y[keep], th[keep] = kx[keep], ky[keep], kth[keep]
             valid |= redo
@@ -451,12 +451,14 @@ def _hold_ends(
     valid: np.ndarray,
     covered: np.ndarray,
     partial: np.ndarray,
+    lead_in: int,
 ) -> None:
     """Hold a track's first and last valid pose, in place, over the hidden or partly hidden
     frames just before (back to the first frame) and after it when an occluder covered any
     of them, or when they are all partial and reach the video's first or last frame: an
     object under a hand stays put (the filter's estimate would follow the visible part's
-    centre)."""
+    centre). A track first seen, whole or in part, within the video's first ``lead_in``
+    frames was there from its start: the camera began on it (see :func:`lead_in_frames`)."""
     idx = np.flatnonzero(valid)
     if not idx.size:
         return
@@ -470,9 +472,12 @@ def _hold_ends(
         # spot was seen empty before the hand came, and it appears when it is first seen
         # (as it leaves when the spot is first seen empty). Seen in part from the video's
         # first frame or to its last, it was there all along, whatever hid the rest.
+        first = run[-1] if run else end
+        if step == -1 and 0 < first < lead_in:
+            run += list(range(first - 1, -1, -1))
         if not run:
             continue
-        edge = run[-1] in (0, len(valid) - 1) and partial[run].all()
+        edge = run[-1] == 0 or (run[-1] == len(valid) - 1 and partial[run].all())
         if edge or (covered[run].any() and (step == 1 or run[-1] == 0)):
             x[run], y[run], theta[run] = x[end], y[end], theta[end]
             valid[run] = True
