@@ -204,9 +204,11 @@ class ColourShapeDetector:
             return fallback
         px = (ring[:, ::-1].astype(np.float64) + (x0, y0) + 0.5) * ds - 0.5
         (_, _), (rw, rh), _ = cv2.minAreaRect(apply_homography(h, px).astype(np.float32))
-        # Outermost pixel centres lie half a pixel inside the edge, and the anti-aliased edge
-        # pixel reads as outline: the two cancel.
-        outer = (max(rw, rh), min(rw, rh))
+        # Outermost pixel centres lie half a (downscaled) pixel inside the edge; an edge pixel
+        # partly painted reads as outline the more, the more the camera blurs: half a pixel
+        # all told, within 1.5 mm of the simulator's zones with a sharp camera or a blurred one.
+        pad = 0.5 * ds * mpp
+        outer = (max(rw, rh) + pad, min(rw, rh) + pad)
         if not all(abs(o - p) <= 2 * zr.border_m + 0.006 for o, p in zip(outer, pale, strict=True)):
             return fallback  # not this zone's outline alone (an object of its colour on it)
         return replace(d, size_m=(float(outer[0]), float(outer[1])))
