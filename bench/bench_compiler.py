@@ -7,7 +7,7 @@ each with ``compile_video`` (pixels only), and scores it against the demo's
 effects turned up (``EffectsSpec.strong``: noise, blur, uneven light, tilt), without and
 with a hand sweeping across the table. Writes ``bench/results/compiler.json``.
 
-    python bench/bench_compiler.py [--per-task 8] [--first-seed 9400] [--jobs 2]
+    python bench/bench_compiler.py [--per-task 8] [--first-seed 9400] [--jobs 2] [--results F]
     python bench/bench_compiler.py --videos demos/*.mp4 [--classifier DIR]   # quick scoring
 
 Keypoints: every kind the compiler emits (object-robot contact, object-object contact and
@@ -391,6 +391,7 @@ def main() -> None:
         "--classifier", type=Path, help="classifier folder (default: the library's)"
     )
     parser.add_argument("--jobs", type=int, default=2, help="processes (one camera each)")
+    parser.add_argument("--results", type=Path, default=RESULTS, help="results file to write")
     args = parser.parse_args()
     if args.videos:
         score_videos(args.videos, args.classifier)
@@ -412,9 +413,9 @@ def main() -> None:
                 f"{name}: contact keypoint F1 {r['keypoint_f1']} (all types {r['keypoint_f1_all_types']}), "
                 f"segment labels {r['segment_label_accuracy']}, frames {r['frame_label_accuracy']}"
             )
-    RESULTS.parent.mkdir(exist_ok=True)
-    atomic_write_text(RESULTS, json.dumps(results, indent=2) + "\n")
-    print(f"wrote {RESULTS}")
+    args.results.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(args.results, json.dumps(results, indent=2) + "\n")
+    print(f"wrote {args.results}")
 
 
 if __name__ == "__main__":

@@ -322,10 +322,11 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     # Positions an occluder or a partial view left to interpolation: what a signal does
     # there is the interpolation's, not the demonstration's.
     hidden = [o.occluded | (o.valid & ~o.observed) for o in (tracks.objects[i] for i in objects)]
-    # The frames either side of a hide too: a sighting as a hand leaves is still off by
-    # millimetres (its blurred edge, a part still under it), and a robot under the hand
-    # drifts on its bridge. Contacts and proximity only hold on through these frames, for
-    # a robot may truly reach an object, or another robot, unseen.
+    # And the frames either side of a hide: a sighting as a hand leaves is still millimetres
+    # off (its blurred edge, a part still under it). Motion, zone entries and object pairs
+    # hold through them either way. A robot's contacts and proximity hold on through them
+    # and through the robot's own hides, where its bridge drifts, but a contact made and
+    # broken unseen stays: a robot may truly reach an object, or another robot, unseen.
     held = [_widen(h) for h in hidden]
     robot_held = [_widen(r.valid & ~r.observed) for r in robots]
     rxy = np.stack([rx, ry], axis=-1)

@@ -468,17 +468,17 @@ def _hold_ends(
         while 0 <= f < len(valid) and not valid[f] and (covered[f] or partial[f]):
             run.append(f)
             f += step
-        # Before its first sighting only when hidden since the video began: otherwise the
-        # spot was seen empty before the hand came, and it appears when it is first seen
-        # (as it leaves when the spot is first seen empty). Seen in part from the video's
-        # first frame or to its last, it was there all along, whatever hid the rest.
+        # Before its first sighting only when hidden since the video began (or first seen
+        # in its lead-in): otherwise the spot was seen empty before the hand came, and it
+        # appears when it is first seen (as it leaves when the spot is first seen empty).
+        # Seen in part to the video's last frame, it was there all along, whatever hid it.
         first = run[-1] if run else end
         if step == -1 and 0 < first < lead_in:
             run += list(range(first - 1, -1, -1))
         if not run:
             continue
         edge = run[-1] == 0 or (run[-1] == len(valid) - 1 and partial[run].all())
-        if edge or (covered[run].any() and (step == 1 or run[-1] == 0)):
+        if edge or (step == 1 and covered[run].any()):
             x[run], y[run], theta[run] = x[end], y[end], theta[end]
             valid[run] = True
 
