@@ -57,6 +57,8 @@ def _check(tracks: Tracks, truth, min_tracked: float) -> None:
     for z in truth.zones:
         (found,) = [t for t in tracks.zones if t.colour == z.colour]
         assert math.hypot(found.x[0] - z.x, found.y[0] - z.y) <= 0.005
+        # Sized to its painted outline's outer edge: the zone an object enters.
+        assert found.size_m == pytest.approx((z.width_m, z.height_m), abs=0.002)
 
 
 @pytest.mark.parametrize(
@@ -64,9 +66,10 @@ def _check(tracks: Tracks, truth, min_tracked: float) -> None:
     [
         ("intruder_attack", None, 0.99),
         ("intruder_attack", HEAVY, 0.95),
+        ("object_transport", None, 0.99),
         ("object_transport", HEAVY, 0.95),
     ],
-    ids=["intruder-clean", "intruder-heavy", "transport-heavy"],
+    ids=["intruder-clean", "intruder-heavy", "transport-clean", "transport-heavy"],
 )
 def test_recorded_demo_meets_targets(
     tmp_path: Path, task: str, effects: dict | None, min_tracked: float
