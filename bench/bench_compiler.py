@@ -278,7 +278,7 @@ class Tally:
             return {}
         return {
             "robot_pos_rms_mm": round(1000 * float(np.sqrt(rsq / max(rn, 1))), 3),
-            "robot_heading_rms_deg": round(float(np.degrees(np.sqrt(hsq / max(rn, 1)))), 3),
+            "robot_heading_rms_deg": _rms_deg(hsq, rn),
             # Split: frames with the marker seen, and frames bridged across a hide (a hand
             # over the robot), where the heading is the bridge's guess.
             "robot_heading_rms_deg_seen": _rms_deg(seen_sq, seen_n),

@@ -212,6 +212,7 @@ class ObjectTracker:
     def __init__(self, spec: TrackingSpec, fps: float) -> None:
         self.spec = spec
         self.dt = 1.0 / fps
+        self.lead_in = lead_in_frames(fps)
         self.live: list[_Track] = []
         self.done: list[_Track] = []
         self._next_id = 0
@@ -401,7 +402,7 @@ class ObjectTracker:
                 # rates would swing a box pushed off just after the hand left backwards first.
                 rates_across_hides=False,
             )
-            _hold_ends(x, y, th, valid, covered, redo, lead_in_frames(1.0 / self.dt))
+            _hold_ends(x, y, th, valid, covered, redo, self.lead_in)
             keep = redo & ~valid
             x[keep], y[keep], th[keep] = kx[keep], ky[keep], kth[keep]
             valid |= redo
