@@ -47,12 +47,18 @@ def timed_tracking(video: Path, repeats: int) -> tuple[Tracks, list[float], list
     cpu: list[float] = []
     tracks = None
     for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0 = time.perf_counter(), _cpu_seconds()
         tracks = track_video(video)
         times.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
+        cpu.append(_cpu_seconds() - c0)
     assert tracks is not None
     return tracks, times, cpu
+
+
+def _cpu_seconds() -> float:
+    """CPU time of this process and of its finished children (the object detector's)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def accuracy(tracks: Tracks, scene: SynthScene) -> dict[str, float]:
@@ -225,8 +231,8 @@ def main() -> None:
             _print(key, results[key])
     report = {
         "note": "fps: wall-clock, end to end (decode + both passes + tracking), best of "
-        "repeats; cpu_fps: frames per CPU-second of this process (both threads), less "
-        "sensitive to other jobs on the 2 shared cores",
+        "repeats; cpu_fps: frames per CPU-second of this process (all its threads) and "
+        "of the object detection process, less sensitive to other jobs on the 2 shared cores",
         "machine": {
             "cpus": os.cpu_count(),
             "load_average_1m_at_end": os.getloadavg()[0],

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -29,9 +31,28 @@ class MarkerDetections:
     def __len__(self) -> int:
         return int(self.ids.shape[0])
 
+    def merged(self, other: MarkerDetections) -> MarkerDetections:
+        """These markers and those of ``other`` whose ids are not among them."""
+        new = ~np.isin(other.ids, self.ids)
+        return MarkerDetections(
+            np.concatenate([self.ids, other.ids[new]]),
+            np.concatenate([self.corners_px, other.corners_px[new]]),
+        )
+
     def as_dict(self) -> dict[int, np.ndarray]:
         """id -> corners; of repeated ids the last one wins (use for unique markers only)."""
         return {int(i): c for i, c in zip(self.ids, self.corners_px, strict=True)}
+
+
+class SearchWindow(NamedTuple):
+    """A region ``[x0, x1) x [y0, y1)`` of an image expected to hold marker ``marker_id``
+    (None: any marker)."""
+
+    x0: int
+    y0: int
+    x1: int
+    y1: int
+    marker_id: int | None = None
 
 
 def load_dictionary(name: str, base_dir: str | Path | None = None) -> cv2.aruco.Dictionary:
@@ -71,53 +92,89 @@ def detector_parameters(spec: ArucoSpec) -> cv2.aruco.DetectorParameters:
 
 
 class MarkerDetector:
-    """Finds the markers of one dictionary in grey images, whole or in regions."""
+    """Finds the markers of one dictionary in grey images, whole or in windows.
 
-    def __init__(self, profile: CameraProfile) -> None:
+    Given the markers' side in pixels, search windows are thresholded once first, with an
+    adaptive window of a quarter of a side (5 px for 20 px markers: a bit and a half), at
+    half the cost of the profile's range of windows. A search window where that misses its
+    marker (about one in ten, on noisy or blurred footage) is searched again with the whole
+    range. A quick look at a whole image finds as many markers as the whole range (a third
+    of the cost of 8 ms on heavy noise) but not always the same ones: some markers a single
+    window misses every time, so the caller still needs thorough looks now and then.
+    """
+
+    def __init__(self, profile: CameraProfile, marker_px: float | None = None) -> None:
         dictionary = load_dictionary(profile.aruco.dictionary, profile.base_dir)
         self._detector = cv2.aruco.ArucoDetector(dictionary, detector_parameters(profile.aruco))
-        # Regions are small, so the perimeter rate (relative to the image) must be rescaled.
+        # Windows are small, so the perimeter rate (relative to the image) must be rescaled.
         self._roi_params = detector_parameters(profile.aruco)
         self._roi_detector = cv2.aruco.ArucoDetector(dictionary, self._roi_params)
         self._full_rate = profile.aruco.min_marker_perimeter_rate
+        self._fast: tuple[cv2.aruco.DetectorParameters, cv2.aruco.ArucoDetector] | None = None
+        if marker_px is not None:
+            spec = profile.aruco
+            size = 2 * round((marker_px / 4 - 1) / 2) + 1  # odd
+            size = min(
+                max(size, spec.adaptive_thresh_win_size_min), spec.adaptive_thresh_win_size_max
+            )
+            params = detector_parameters(spec)
+            params.adaptiveThreshWinSizeMin = params.adaptiveThreshWinSizeMax = size
+            self._fast = (params, cv2.aruco.ArucoDetector(dictionary, params))
 
-    def detect(self, gray: np.ndarray) -> MarkerDetections:
-        """Markers in the whole image."""
-        corners, ids, _ = self._detector.detectMarkers(gray)
+    def detect(self, gray: np.ndarray, quick: bool = False) -> MarkerDetections:
+        """Markers in the whole image; ``quick``: with the single fitted window, if any."""
+        detector = self._fast[1] if quick and self._fast is not None else self._detector
+        corners, ids, _ = detector.detectMarkers(gray)
         return _pack(corners, ids)
 
-    def detect_in(
-        self, gray: np.ndarray, rois: list[tuple[int, int, int, int]]
-    ) -> MarkerDetections:
-        """Markers in regions ``(x0, y0, x1, y1)`` only; corners are in full-image pixels.
+    def detect_in(self, gray: np.ndarray, windows: Sequence[SearchWindow]) -> MarkerDetections:
+        """Markers in ``windows`` only; corners are in full-image pixels.
 
-        ``gray`` may also be a BGR frame: then only the regions are converted.
+        ``gray`` may also be a BGR frame: then only the windows are converted.
         """
         h, w = gray.shape[:2]
         all_ids: list[np.ndarray] = []
         all_corners: list[np.ndarray] = []
-        for x0, y0, x1, y1 in rois:
-            crop = gray[y0:y1, x0:x1]
+        for win in windows:
+            crop = gray[win.y0 : win.y1, win.x0 : win.x1]
             if crop.size == 0:
                 continue
             if crop.ndim == 3:
                 crop = cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY)
             # Same absolute minimum marker perimeter as in the full image.
-            rate = self._full_rate * max(h, w) / max(crop.shape)
-            self._roi_params.minMarkerPerimeterRate = min(rate, 3.9)
-            self._roi_detector.setDetectorParameters(self._roi_params)
-            corners, ids, _ = self._roi_detector.detectMarkers(crop)
-            found = _pack(corners, ids)
+            rate = min(self._full_rate * max(h, w) / max(crop.shape), 3.9)
+            found = None
+            if self._fast is not None:
+                found = _search(*self._fast, crop, rate)
+                expected = win.marker_id
+                if (expected is None and not len(found)) or (
+                    expected is not None and expected not in found.ids
+                ):
+                    found = None
+            if found is None:
+                found = _search(self._roi_params, self._roi_detector, crop, rate)
             if len(found):
                 all_ids.append(found.ids)
-                all_corners.append(found.corners_px + np.array([x0, y0], dtype=np.float64))
+                all_corners.append(found.corners_px + np.array([win.x0, win.y0], dtype=np.float64))
         if not all_ids:
             return _pack((), None)
         ids_cat = np.concatenate(all_ids)
         corners_cat = np.concatenate(all_corners)
-        # Overlapping regions can report a marker twice: keep the first of each id.
+        # Overlapping windows can report a marker twice: keep the first of each id.
         _, first = np.unique(ids_cat, return_index=True)
         return MarkerDetections(ids_cat[first], corners_cat[first])
+
+
+def _search(
+    params: cv2.aruco.DetectorParameters,
+    detector: cv2.aruco.ArucoDetector,
+    crop: np.ndarray,
+    perimeter_rate: float,
+) -> MarkerDetections:
+    params.minMarkerPerimeterRate = perimeter_rate
+    detector.setDetectorParameters(params)
+    corners, ids, _ = detector.detectMarkers(crop)
+    return _pack(corners, ids)
 
 
 def _pack(corners: object, ids: np.ndarray | None) -> MarkerDetections:

@@ -14,7 +14,7 @@ from typing import Literal, Protocol
 import cv2
 import numpy as np
 
-from lfdc.compiler.vision.homography import apply_homography, metres_per_pixel
+from lfdc.compiler.vision.homography import apply_homography, map_point, metres_per_pixel
 from lfdc.compiler.vision.profile import HsvRange, ObjectProfile
 
 Kind = Literal["object", "zone"]
@@ -283,7 +283,7 @@ class ColourShapeDetector:
             heading = math.nan
             if kind == "object" and hier[0, ci, 2] != -1:
                 heading = self._mark_heading(contours, hier, ci, h, (cx, cy), side_long)
-            cpx = apply_homography(self._inv, np.array([cx, cy]))
+            cpx = map_point(self._inv, cx, cy)
             found.append(
                 ObjectDetection(
                     colour=colour,
@@ -296,7 +296,7 @@ class ColourShapeDetector:
                     size_m=(float(side_long), float(side_short)),
                     area_m2=area,
                     fill=fill,
-                    centre_px=(float(cpx[0]), float(cpx[1])),
+                    centre_px=cpx,
                     heading=heading,
                 )
             )
@@ -305,8 +305,10 @@ class ColourShapeDetector:
     def _outline(self, contour: np.ndarray, h: np.ndarray, kind: Kind) -> _Outline | None:
         """Place, size and classify one outline (pixel-centre contour points, working scale)."""
         ds = self.downscale
-        px = (contour.reshape(-1, 2).astype(np.float64) + 0.5) * ds - 0.5
-        tab = apply_homography(h, px).astype(np.float32)
+        # Working-scale pixel centres (x + 0.5) * ds - 0.5 in full-scale pixels, then table.
+        shift = 0.5 * ds - 0.5
+        to_table = h @ np.array([[ds, 0.0, shift], [0.0, ds, shift], [0.0, 0.0, 1.0]])
+        tab = cv2.perspectiveTransform(contour.astype(np.float64), to_table).astype(np.float32)
         m = cv2.moments(tab)
         if m["m00"] <= 0:
             return None
@@ -369,9 +371,10 @@ class ColourShapeDetector:
         if "circle" in self._template_shape:
             # Not the enclosing circle: a stub of a same-coloured line (the painted outline
             # of the zone an object rests on) would inflate it and make a cylinder a box.
-            dist = np.hypot(*(tab.reshape(-1, 2) - centre).T)
-            k = (9 * (len(dist) - 1)) // 10  # the 90th percentile, without np.percentile's cost
-            r = float(np.partition(dist, k)[k])
+            d = tab.reshape(-1, 2) - np.array(centre)
+            dist2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]
+            k = (9 * (len(dist2) - 1)) // 10  # the 90th percentile, without np.percentile's cost
+            r = math.sqrt(float(np.partition(dist2, k)[k]))
             fills["circle"] = min(area / max(math.pi * r * r, 1e-12), 1.0)
         tri = None
         # A triangle fills at most ~0.6 of its circle or rectangle, and a shape filling
@@ -496,8 +499,8 @@ class _Blend:
     def moments(self) -> dict[str, float]:
         """Moments of the object's coverage: 1 inside the threshold outline (a painted mark
         included), alpha in the two pixels around its edge. Unclipped, noise averages out."""
-        cover = np.where(self.core, 1.0, np.where(self.near, self.alpha, 0.0))
-        return cv2.moments(cover.astype(np.float32))
+        zero, one = np.float32(0.0), np.float32(1.0)
+        return cv2.moments(np.where(self.core, one, np.where(self.near, self.alpha, zero)))
 
     def edge_angle(
         self,
@@ -520,18 +523,28 @@ class _Blend:
         gx = cv2.Scharr(self.alpha, cv2.CV_32F, 1, 0)
         gy = cv2.Scharr(self.alpha, cv2.CV_32F, 0, 1)
         band = self.near & ~self.core
-        g = (gx[band] + 1j * gy[band]).astype(np.complex128)
-        power = np.abs(g) ** 2
-        vote = np.sum(g**4 / np.maximum(power, 1e-12))
-        if abs(vote) < _EDGE_COHERENCE * float(np.sum(power)):
+        x, y = gx[band].astype(np.float64), gy[band].astype(np.float64)
+        # g**4 / |g|**2 for g = x + iy, in real arithmetic.
+        power = x * x + y * y
+        c2, s2 = x * x - y * y, 2.0 * x * y
+        weight = 1.0 / np.maximum(power, 1e-12)
+        vote_c, vote_s = (
+            float(np.dot(c2 * c2 - s2 * s2, weight)),
+            float(np.dot(2.0 * c2 * s2, weight)),
+        )
+        if math.hypot(vote_c, vote_s) < _EDGE_COHERENCE * float(power.sum()):
             return outline_theta
-        normal = float(np.angle(vote)) / 4.0
+        normal = math.atan2(vote_s, vote_c) / 4.0
         # An edge's direction, through the homography at the centre, in table metres.
-        px = apply_homography(to_px, np.array(centre_m))
-        step = np.array([math.cos(normal + math.pi / 2), math.sin(normal + math.pi / 2)])
-        ends = apply_homography(h, np.array([px, px + downscale * step]))
+        u, v = map_point(to_px, *centre_m)
+        x0, y0 = map_point(h, u, v)
+        x1, y1 = map_point(
+            h,
+            u + downscale * math.cos(normal + math.pi / 2),
+            v + downscale * math.sin(normal + math.pi / 2),
+        )
         quarter = math.pi / 2
-        angle = _fold(math.atan2(ends[1, 1] - ends[0, 1], ends[1, 0] - ends[0, 0]), quarter)
+        angle = _fold(math.atan2(y1 - y0, x1 - x0), quarter)
         if symmetry > quarter:
             angle += quarter * round(_fold(outline_theta - angle, symmetry) / quarter)
         if abs(_fold(angle - outline_theta, quarter)) > _EDGE_ANGLE_AGREE_RAD:

@@ -5,18 +5,18 @@ seen in ``warmup_frames`` frames (usually the first half second) and fixes the p
 table map; the second tracks every frame. Markers are searched in the whole frame every
 ``full_search_every`` frames and whenever a robot goes missing, and otherwise only in small
 windows around each robot's predicted position (the cost of ArUco detection grows with the
-area searched). Objects are found on a half-resolution HSV image, while a second thread
-searches the frame's markers; a third decodes ahead. Each frame is also judged for
+area searched). Objects are found on a half-resolution HSV image by a second process, a
+few frames ahead of the marker search (with a fixed map they depend on nothing else, see
+:mod:`~lfdc.compiler.vision.ahead`); a thread decodes ahead. Each frame is also judged for
 occluders (a hand), which explain objects and robots that vanish under them.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
-from contextlib import nullcontext
+import math
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import replace
-from functools import partial
 from pathlib import Path
 
 import cv2
@@ -24,7 +24,8 @@ import numpy as np
 
 import lfdc
 from lfdc.compiler.tracks import FrameQuality, Tracks
-from lfdc.compiler.vision.aruco import MarkerDetections, MarkerDetector
+from lfdc.compiler.vision.ahead import detected_ahead
+from lfdc.compiler.vision.aruco import MarkerDetections, MarkerDetector, SearchWindow
 from lfdc.compiler.vision.homography import (
     CornerFitter,
     apply_homography,
@@ -32,7 +33,7 @@ from lfdc.compiler.vision.homography import (
     median_homography,
     normalise,
 )
-from lfdc.compiler.vision.objects import ColourShapeDetector, Detector
+from lfdc.compiler.vision.objects import ColourShapeDetector, Detector, ObjectDetection
 from lfdc.compiler.vision.occluders import OccluderMap
 from lfdc.compiler.vision.profile import CameraProfile, default_profile
 from lfdc.compiler.vision.tracker import ObjectTracker, RobotTracker
@@ -54,7 +55,7 @@ def fit_table_homography(video_path: str | Path, profile: CameraProfile) -> tupl
     fits: list[np.ndarray] = []
     errors: list[float] = []
     frames = any_marker = best_corners = 0
-    windows: list[tuple[int, int, int, int]] = []
+    windows: list[SearchWindow] = []
     with VideoReader(video_path) as reader:
         for frame in reader.frames():
             frames += 1
@@ -111,17 +112,18 @@ def track_video(
     h, h_info = fit_table_homography(video_path, profile)
     table = profile.object_profile()
     detector = detector or ColourShapeDetector(table, spec.object_downscale)
-    markers = MarkerDetector(profile)
+    markers = MarkerDetector(profile, _marker_side_px(h, profile))
     fitter = CornerFitter(profile)
     per_frame = profile.homography.mode == "per_frame" and h_info["source"] == "corner_markers"
     alpha = profile.homography.smoothing
 
-    # With a fixed table map, a frame's markers and objects are independent: the markers
-    # are searched in a second thread (OpenCV lets go of the GIL) while objects are found
-    # and occluders judged.
-    # A per-frame map must come from the markers first.
-    marker_thread = None if per_frame else ThreadPoolExecutor(1, thread_name_prefix="markers")
-    with VideoReader(video_path) as reader, marker_thread or nullcontext():
+    # With a fixed table map a frame's objects depend on nothing but its pixels: they are
+    # found a few frames ahead while this thread follows the markers, whose search windows
+    # come from the frame before. A per-frame map must come from the markers first.
+    def detect(n: int, frame: np.ndarray) -> list[ObjectDetection]:
+        return detector.detect(frame, h, with_zones=n % spec.zone_every == 0)
+
+    with VideoReader(video_path) as reader, _single_cv_thread():
         fps = reader.fps
         total = reader.announced_frames
         robots = RobotTracker(profile.robots.id_min, profile.robots.id_max, fps)
@@ -132,37 +134,39 @@ def track_video(
         )
         q: dict[str, list] = {k: [] for k in FrameQuality.names() if k != "occluder_cells"}
         half_px = _robot_window_half_px(h, profile, spec.roi_margin_px)
-        corner_rois: list[tuple[int, int, int, int]] = []
+        corner_rois: list[SearchWindow] = []
         need_full = True
         size = (reader.width, reader.height)
         n = zone_frames = 0
-        for frame in reader.frames():
+        stream = (
+            _no_detections(reader.frames())
+            if per_frame
+            else detected_ahead(reader.frames(), detect)
+        )
+        for frame, dets in stream:
             full = need_full or n % spec.full_search_every == 0
             shape = frame.shape[:2]
+            windows = robots.search_regions(n, half_px, shape) + corner_rois
             if full:
-                search = partial(markers.detect, cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+                # Every third periodic look, and every look for a lost robot, is thorough;
+                # the others are quick, and the robots they miss are searched in their windows.
+                quick = not need_full and (n // spec.full_search_every) % 3 != 0
+                found = markers.detect(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), quick=quick)
+                missed = [w for w in windows if w.marker_id not in found.ids] if quick else []
+                if missed:
+                    found = found.merged(markers.detect_in(frame, missed))
             else:
                 # Only the search windows are converted to grey: most of a frame is never read.
-                search = partial(
-                    markers.detect_in, frame, robots.search_regions(n, half_px, shape) + corner_rois
-                )
-            with_zones = n % spec.zone_every == 0
-            zone_frames += with_zones
-            # Robots as of the last frame: their bodies are left out of the occluder grid.
-            robots_xy = robots.positions(n)
-            if marker_thread is None:  # per-frame map: this frame's markers move it first
-                found = search()
+                found = markers.detect_in(frame, windows)
+            if per_frame:  # this frame's markers move the map before anything is placed
                 fit = fitter.fit(found)
                 if fit is not None:
                     h = normalise((1 - alpha) * h + alpha * fit[0])
                 corner_rois = _corner_regions(found, fitter.corner_ids, spec.roi_margin_px, shape)
-                dets = detector.detect(frame, h, with_zones=with_zones)
-                occluders.update(n, frame, h, robots_xy)
-            else:
-                job = marker_thread.submit(search)
-                dets = detector.detect(frame, h, with_zones=with_zones)
-                occluders.update(n, frame, h, robots_xy)  # the marker search takes longer
-                found = job.result()
+                dets = detect(n, frame)
+            zone_frames += n % spec.zone_every == 0
+            # Robots as of the last frame: their bodies are left out of the occluder grid.
+            occluders.update(n, frame, h, robots.positions(n))
             seen, robots_missing, lost = robots.update(n, found.ids, found.corners_px, h)
             need_full = lost
             obj_dets = [d for d in dets if d.kind == "object"]
@@ -210,19 +214,41 @@ def track_video(
     )
 
 
+def _no_detections(frames: Iterator[np.ndarray]) -> Iterator[tuple[np.ndarray, list]]:
+    """Frames whose objects are found later (after the markers have moved the map)."""
+    return ((frame, []) for frame in frames)
+
+
+@contextmanager
+def _single_cv_thread() -> Iterator[None]:
+    """OpenCV's own worker threads off while tracking: the decoder, the object finder and
+    the marker search already keep both cores busy, and OpenCV's pool only adds switching
+    (a sixth more CPU per frame)."""
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(before)
+
+
 def _robot_window_half_px(h: np.ndarray, profile: CameraProfile, margin_px: int) -> float:
     """Half the side of a robot search window: the marker's diagonal in pixels, plus margin."""
+    return _marker_side_px(h, profile) / math.sqrt(2) + margin_px
+
+
+def _marker_side_px(h: np.ndarray, profile: CameraProfile) -> float:
+    """A robot marker's side in pixels at the table's centre (``h``: pixels -> table)."""
     inv = np.linalg.inv(h)
     cx, cy = profile.table.width_m / 2, profile.table.height_m / 2
     s = profile.robots.size_m
     pts = apply_homography(inv, np.array([[cx - s / 2, cy - s / 2], [cx + s / 2, cy + s / 2]]))
-    diag_px = float(np.linalg.norm(pts[1] - pts[0]))
-    return diag_px / 2 + margin_px
+    return float(np.linalg.norm(pts[1] - pts[0])) / math.sqrt(2)
 
 
 def _corner_regions(
     found: MarkerDetections, corner_ids: tuple[int, ...], margin: int, shape: tuple[int, int]
-) -> list[tuple[int, int, int, int]]:
+) -> list[SearchWindow]:
     """Windows around the corner markers just seen, for per-frame homography updates."""
     hh, ww = shape
     out = []
@@ -230,5 +256,9 @@ def _corner_regions(
         if i in corner_ids:
             x0, y0 = c.min(axis=0) - margin
             x1, y1 = c.max(axis=0) + margin
-            out.append((int(max(x0, 0)), int(max(y0, 0)), int(min(x1, ww)), int(min(y1, hh))))
+            out.append(
+                SearchWindow(
+                    int(max(x0, 0)), int(max(y0, 0)), int(min(x1, ww)), int(min(y1, hh)), i
+                )
+            )
     return out

@@ -23,6 +23,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 from scipy.optimize import linear_sum_assignment
 
 from lfdc.compiler.tracks import ObjectTrack, RobotTrack, lead_in_frames, wrap_angle
+from lfdc.compiler.vision.aruco import SearchWindow
 from lfdc.compiler.vision.filters import (
     ConstantVelocityKalman,
     bridge_gaps,
@@ -117,7 +118,7 @@ class RobotTracker:
 
     def search_regions(
         self, frame: int, half_px: float, shape: tuple[int, int]
-    ) -> list[tuple[int, int, int, int]]:
+    ) -> list[SearchWindow]:
         """Square regions around each recently seen robot's predicted pixel position.
 
         A robot missed for a few frames gets a window that widens with the frames missed
@@ -125,7 +126,7 @@ class RobotTracker:
         """
         h, w = shape
         out = []
-        for hist in self._last_px.values():
+        for rid, hist in self._last_px.items():
             f1, p1 = hist[-1]
             gap = frame - f1
             if gap > self.window_frames:
@@ -137,7 +138,7 @@ class RobotTracker:
                 x0, y0 = int(max(p1[0] - half, 0)), int(max(p1[1] - half, 0))
                 x1, y1 = int(min(p1[0] + half, w)), int(min(p1[1] + half, h))
                 if x1 > x0 and y1 > y0:
-                    out.append((x0, y0, x1, y1))
+                    out.append(SearchWindow(x0, y0, x1, y1, rid))
                 continue
             half = half_px + self.window_growth_px * (gap - 1)
             pred = p1
@@ -147,7 +148,7 @@ class RobotTracker:
             x0, y0 = int(max(pred[0] - half, 0)), int(max(pred[1] - half, 0))
             x1, y1 = int(min(pred[0] + half, w)), int(min(pred[1] + half, h))
             if x1 > x0 and y1 > y0:
-                out.append((x0, y0, x1, y1))
+                out.append(SearchWindow(x0, y0, x1, y1, rid))
         return out
 
     def positions(self, frame: int) -> list[tuple[float, float]]:

@@ -1,0 +1,135 @@
+"""Object detection a few frames ahead of the tracker, in a second process.
+
+With a fixed table map a frame's objects depend on nothing but its pixels, so they can be
+found while the tracker follows the markers of earlier frames. A thread would share the
+interpreter lock with the tracker: both run much small Python per frame, and handing the
+lock over at every OpenCV call held the two to 1.5 cores of 2. A forked process has its own:
+frames reach it through a ring of shared memory, detections come back through a pipe.
+Where processes cannot be forked, a thread does the same work.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import mmap
+import multiprocessing as mp
+import signal
+import sys
+import traceback
+from collections import deque
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+from multiprocessing.connection import Connection
+
+import cv2
+import numpy as np
+
+from lfdc.compiler.vision.objects import ObjectDetection
+
+Detect = Callable[[int, np.ndarray], list[ObjectDetection]]
+Frames = Iterator[np.ndarray]
+DEPTH = 8  # frames in flight: enough to ride out a slow frame (a whole-frame search) on either side
+
+
+def detected_ahead(frames: Frames, detect: Detect) -> Iterator[tuple[np.ndarray, list]]:
+    """Each frame with ``detect(n, frame)``, computed up to ``DEPTH`` frames ahead."""
+    if "fork" in mp.get_all_start_methods():
+        return _in_process(frames, detect)
+    return _in_thread(frames, detect)
+
+
+def _in_thread(frames: Frames, detect: Detect) -> Iterator[tuple[np.ndarray, list]]:
+    pending: deque[tuple[np.ndarray, Future[list[ObjectDetection]]]] = deque()
+    with ThreadPoolExecutor(1, thread_name_prefix="objects") as pool:
+        try:
+            for n, frame in enumerate(frames):
+                pending.append((frame, pool.submit(detect, n, frame)))
+                if len(pending) > DEPTH:
+                    frame, job = pending.popleft()
+                    yield frame, job.result()
+            while pending:
+                frame, job = pending.popleft()
+                yield frame, job.result()
+        finally:
+            for _, job in pending:
+                job.cancel()
+
+
+def _in_process(frames: Frames, detect: Detect) -> Iterator[tuple[np.ndarray, list]]:
+    ring: np.ndarray | None = None
+    conn: Connection | None = None
+    worker = None
+    pending: deque[np.ndarray] = deque()
+    try:
+        for n, frame in enumerate(frames):
+            if worker is None:  # the first frame gives the ring its shape
+                # Output buffered now would be written twice, once by the forked copy.
+                sys.stdout.flush()
+                sys.stderr.flush()
+                slots = DEPTH + 2
+                shared = mmap.mmap(-1, slots * frame.nbytes)
+                ring = np.ndarray((slots, *frame.shape), frame.dtype, buffer=shared)
+                conn, child = mp.get_context("fork").Pipe()
+                worker = mp.get_context("fork").Process(
+                    target=_serve,
+                    args=(child, conn, ring, detect),
+                    name="lfdc-objects",
+                    daemon=True,
+                )
+                # A forked copy has only this thread: OpenCV's pool threads must not be
+                # there to wait for (a hang), so the copy starts with OpenCV single-threaded.
+                threads = cv2.getNumThreads()
+                cv2.setNumThreads(1)
+                try:
+                    worker.start()
+                finally:
+                    cv2.setNumThreads(threads)
+                child.close()
+            assert ring is not None and conn is not None
+            ring[n % len(ring)] = frame
+            conn.send(n)
+            pending.append(frame)
+            if len(pending) > DEPTH:
+                yield pending.popleft(), _receive(conn)
+        while pending:
+            yield pending.popleft(), _receive(conn)  # type: ignore[arg-type]
+    finally:
+        if worker is not None:
+            assert conn is not None
+            if worker.is_alive():
+                with contextlib.suppress(OSError):  # a worker gone already
+                    conn.send(None)
+            worker.join(timeout=1.0)
+            if worker.is_alive():
+                worker.terminate()
+                worker.join()
+            conn.close()
+
+
+def _receive(conn: Connection) -> list[ObjectDetection]:
+    try:
+        kind, value = conn.recv()
+    except EOFError:
+        raise RuntimeError("the object detection process died") from None
+    if kind == "error":
+        raise RuntimeError(f"object detection failed in its process:\n{value}")
+    return value
+
+
+def _serve(conn: Connection, parent_end: Connection, ring: np.ndarray, detect: Detect) -> None:
+    """The worker's loop: frame numbers in, that frame's detections out, until None (or
+    the parent's end closes: with the copy of it closed here, a parent that dies ends this)."""
+    parent_end.close()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    while True:
+        try:
+            n = conn.recv()
+        except EOFError:
+            return
+        if n is None:
+            return
+        try:
+            conn.send(("ok", detect(n, ring[n % len(ring)])))
+        except Exception:
+            conn.send(("error", traceback.format_exc()))
+            return
