@@ -4,17 +4,27 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from lfdc.compiler.vision import ahead
 from lfdc.compiler.vision.objects import ObjectDetection
+from lfdc.compiler.vision.synthetic import write_video
+from lfdc.compiler.vision.video import VideoReader
 
 
-def _frames(count: int) -> list[np.ndarray]:
-    rng = np.random.default_rng(0)
-    return [rng.integers(0, 255, (48, 64, 3), dtype=np.uint8) for _ in range(count)]
+@pytest.fixture(scope="module")
+def video(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A real mp4v file, each frame a different level: more frames than the ring holds."""
+    frames = (np.full((48, 64, 3), 5 * k, np.uint8) for k in range(40))
+    return write_video(tmp_path_factory.mktemp("ahead") / "levels.mp4", frames, 30.0)
+
+
+def _decoded(video: Path) -> list[np.ndarray]:
+    with VideoReader(video) as reader:
+        return [f.copy() for f in reader.frames(prefetch=False)]
 
 
 def _detect(n: int, frame: np.ndarray) -> list[ObjectDetection]:
@@ -38,22 +48,27 @@ def _detect(n: int, frame: np.ndarray) -> list[ObjectDetection]:
 
 
 @pytest.mark.parametrize("where", ["process", "thread"])
-def test_every_frame_in_order_with_its_own_pixels(where: str) -> None:
-    frames = _frames(23)  # more than the ring holds, so slots are reused
-    stream = ahead._in_process if where == "process" else ahead._in_thread
-    out = list(stream(iter(frames), _detect))
-    assert len(out) == len(frames)
-    for n, ((frame, dets), sent) in enumerate(zip(out, frames, strict=True)):
-        assert frame is sent
-        assert dets[0].x == n and dets[0].y == float(sent.sum())
-    pids = {d[0].colour for _, d in out}
+def test_every_frame_in_order_with_its_own_pixels(video: Path, where: str) -> None:
+    decoded = _decoded(video)
+    with VideoReader(video) as reader:
+        if where == "process":
+            stream = ahead._in_process(reader, _detect)
+        else:
+            stream = ahead._in_thread(reader.frames(), _detect)
+        seen = [(frame.copy(), dets) for frame, dets in stream]
+    assert len(seen) == len(decoded) == 40
+    for n, ((frame, dets), want) in enumerate(zip(seen, decoded, strict=True)):
+        assert np.array_equal(frame, want), f"frame {n} overwritten in the ring"
+        assert dets[0].x == n and dets[0].y == float(want.sum())
+    pids = {d[0].colour for _, d in seen}
     assert (pids != {str(os.getpid())}) == (where == "process")
 
 
-def test_the_process_is_the_default_where_it_can_fork() -> None:
+def test_the_process_is_the_default_where_it_can_fork(video: Path) -> None:
     if "fork" not in mp.get_all_start_methods():
         pytest.skip("no fork on this platform: the thread is the default")
-    out = list(ahead.detected_ahead(iter(_frames(3)), _detect))
+    with VideoReader(video) as reader:
+        out = list(ahead.detected_ahead(reader, _detect))
     assert {d[0].colour for _, d in out} != {str(os.getpid())}
 
 
@@ -63,15 +78,16 @@ def _fails_on_5(n: int, frame: np.ndarray) -> list[ObjectDetection]:
     return []
 
 
-def test_a_detector_error_is_raised_in_the_parent() -> None:
-    with pytest.raises(RuntimeError, match="bad frame 5"):
-        list(ahead._in_process(iter(_frames(12)), _fails_on_5))
+def test_a_detector_error_is_raised_in_the_parent(video: Path) -> None:
+    with VideoReader(video) as reader, pytest.raises(RuntimeError, match="bad frame 5"):
+        list(ahead._in_process(reader, _fails_on_5))
 
 
-def test_stopping_early_ends_the_worker() -> None:
+def test_stopping_early_ends_the_worker(video: Path) -> None:
     before = set(mp.active_children())
-    stream = ahead._in_process(iter(_frames(40)), _detect)
-    next(stream)
-    assert set(mp.active_children()) - before  # the worker runs
-    stream.close()
+    with VideoReader(video) as reader:
+        stream = ahead._in_process(reader, _detect)
+        next(stream)
+        assert set(mp.active_children()) - before  # the worker runs
+        stream.close()
     assert not set(mp.active_children()) - before

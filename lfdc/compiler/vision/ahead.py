@@ -4,8 +4,8 @@ With a fixed table map a frame's objects depend on nothing but its pixels, so th
 found while the tracker follows the markers of earlier frames. A thread would share the
 interpreter lock with the tracker: both run much small Python per frame, and handing the
 lock over at every OpenCV call held the two to 1.5 cores of 2. A forked process has its own:
-frames reach it through a ring of shared memory, detections come back through a pipe.
-Where processes cannot be forked, a thread does the same work.
+the video reader decodes frames straight into a ring of shared memory, detections come
+back through a pipe. Where processes cannot be forked, a thread does the same work.
 """
 
 from __future__ import annotations
@@ -25,20 +25,20 @@ import cv2
 import numpy as np
 
 from lfdc.compiler.vision.objects import ObjectDetection
+from lfdc.compiler.vision.video import PREFETCH, VideoReader
 
 Detect = Callable[[int, np.ndarray], list[ObjectDetection]]
-Frames = Iterator[np.ndarray]
 DEPTH = 8  # frames in flight: enough to ride out a slow frame (a whole-frame search) on either side
 
 
-def detected_ahead(frames: Frames, detect: Detect) -> Iterator[tuple[np.ndarray, list]]:
-    """Each frame with ``detect(n, frame)``, computed up to ``DEPTH`` frames ahead."""
+def detected_ahead(reader: VideoReader, detect: Detect) -> Iterator[tuple[np.ndarray, list]]:
+    """Each frame of ``reader`` with ``detect(n, frame)``, computed up to ``DEPTH`` frames ahead."""
     if "fork" in mp.get_all_start_methods():
-        return _in_process(frames, detect)
-    return _in_thread(frames, detect)
+        return _in_process(reader, detect)
+    return _in_thread(reader.frames(), detect)
 
 
-def _in_thread(frames: Frames, detect: Detect) -> Iterator[tuple[np.ndarray, list]]:
+def _in_thread(frames: Iterator[np.ndarray], detect: Detect) -> Iterator[tuple[np.ndarray, list]]:
     pending: deque[tuple[np.ndarray, Future[list[ObjectDetection]]]] = deque()
     with ThreadPoolExecutor(1, thread_name_prefix="objects") as pool:
         try:
@@ -55,55 +55,49 @@ def _in_thread(frames: Frames, detect: Detect) -> Iterator[tuple[np.ndarray, lis
                 job.cancel()
 
 
-def _in_process(frames: Frames, detect: Detect) -> Iterator[tuple[np.ndarray, list]]:
-    ring: np.ndarray | None = None
-    conn: Connection | None = None
-    worker = None
+def _in_process(reader: VideoReader, detect: Detect) -> Iterator[tuple[np.ndarray, list]]:
+    # Frames in use: DEPTH pending, one with the caller, the reader's decoded ahead, one
+    # being decoded (see VideoReader.frames).
+    slots = DEPTH + 1 + PREFETCH + 1
+    ring = np.ndarray(
+        (slots, reader.height, reader.width, 3),
+        np.uint8,
+        buffer=mmap.mmap(-1, slots * reader.height * reader.width * 3),
+    )
+    conn, child = mp.get_context("fork").Pipe()
+    worker = mp.get_context("fork").Process(
+        target=_serve, args=(child, conn, ring, detect), name="lfdc-objects", daemon=True
+    )
+    # Output buffered now would be written twice, once by the forked copy.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # A forked copy has only this thread: OpenCV's pool threads must not be there to wait
+    # for (a hang), so the copy starts with OpenCV single-threaded.
+    threads = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        worker.start()
+    finally:
+        cv2.setNumThreads(threads)
+    child.close()
     pending: deque[np.ndarray] = deque()
     try:
-        for n, frame in enumerate(frames):
-            if worker is None:  # the first frame gives the ring its shape
-                # Output buffered now would be written twice, once by the forked copy.
-                sys.stdout.flush()
-                sys.stderr.flush()
-                slots = DEPTH + 2
-                shared = mmap.mmap(-1, slots * frame.nbytes)
-                ring = np.ndarray((slots, *frame.shape), frame.dtype, buffer=shared)
-                conn, child = mp.get_context("fork").Pipe()
-                worker = mp.get_context("fork").Process(
-                    target=_serve,
-                    args=(child, conn, ring, detect),
-                    name="lfdc-objects",
-                    daemon=True,
-                )
-                # A forked copy has only this thread: OpenCV's pool threads must not be
-                # there to wait for (a hang), so the copy starts with OpenCV single-threaded.
-                threads = cv2.getNumThreads()
-                cv2.setNumThreads(1)
-                try:
-                    worker.start()
-                finally:
-                    cv2.setNumThreads(threads)
-                child.close()
-            assert ring is not None and conn is not None
-            ring[n % len(ring)] = frame
+        for n, frame in enumerate(reader.frames(into=ring)):
             conn.send(n)
             pending.append(frame)
             if len(pending) > DEPTH:
                 yield pending.popleft(), _receive(conn)
         while pending:
-            yield pending.popleft(), _receive(conn)  # type: ignore[arg-type]
+            yield pending.popleft(), _receive(conn)
     finally:
-        if worker is not None:
-            assert conn is not None
-            if worker.is_alive():
-                with contextlib.suppress(OSError):  # a worker gone already
-                    conn.send(None)
-            worker.join(timeout=1.0)
-            if worker.is_alive():
-                worker.terminate()
-                worker.join()
-            conn.close()
+        if worker.is_alive():
+            with contextlib.suppress(OSError):  # a worker gone already
+                conn.send(None)
+        worker.join(timeout=1.0)
+        if worker.is_alive():
+            worker.terminate()
+            worker.join()
+        conn.close()
 
 
 def _receive(conn: Connection) -> list[ObjectDetection]:

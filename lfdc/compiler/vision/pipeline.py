@@ -138,19 +138,16 @@ def track_video(
         need_full = True
         size = (reader.width, reader.height)
         n = zone_frames = 0
-        stream = (
-            _no_detections(reader.frames())
-            if per_frame
-            else detected_ahead(reader.frames(), detect)
-        )
+        stream = _no_detections(reader.frames()) if per_frame else detected_ahead(reader, detect)
         for frame, dets in stream:
             full = need_full or n % spec.full_search_every == 0
             shape = frame.shape[:2]
             windows = robots.search_regions(n, half_px, shape) + corner_rois
             if full:
-                # Every third periodic look, and every look for a lost robot, is thorough;
-                # the others are quick, and the robots they miss are searched in their windows.
-                quick = not need_full and (n // spec.full_search_every) % 3 != 0
+                # Every third periodic look is thorough (a marker a single threshold always
+                # misses is still found); the others, and looks for a lost robot, are quick,
+                # and the robots they miss are searched in their windows.
+                quick = n % (3 * spec.full_search_every) != 0
                 found = markers.detect(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), quick=quick)
                 missed = [w for w in windows if w.marker_id not in found.ids] if quick else []
                 if missed:

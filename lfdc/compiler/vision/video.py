@@ -13,6 +13,8 @@ import numpy as np
 
 from lfdc.errors import VideoError
 
+PREFETCH = 6  # frames decoded ahead by the reader's thread
+
 
 class VideoReader:
     """Frames of one video file, decoded by OpenCV's FFmpeg backend (H.264, MPEG-4, MJPG...).
@@ -44,14 +46,20 @@ class VideoReader:
         self.width = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH))
         self.height = int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
 
-    def frames(self, limit: int | None = None, prefetch: bool = True) -> Iterator[np.ndarray]:
+    def frames(
+        self, limit: int | None = None, prefetch: bool = True, into: np.ndarray | None = None
+    ) -> Iterator[np.ndarray]:
         """Yield BGR frames in order; raise :class:`VideoError` if none decode or decoding stops short.
 
-        With ``prefetch`` a background thread decodes ahead (OpenCV releases the GIL while
-        decoding), so decoding overlaps the tracking of the previous frames.
+        With ``prefetch`` a background thread decodes up to ``PREFETCH`` frames ahead (OpenCV
+        releases the GIL while decoding), so decoding overlaps the tracking of the previous
+        frames. With ``into``, a ``(slots, height, width, 3)`` ring, frame ``k`` is decoded
+        straight into ``into[k % slots]`` (no copy on the way to a second process): the
+        caller must be done with frame ``k`` before it takes frame
+        ``k + slots - PREFETCH - 1``.
         """
         count = 0
-        source = self._prefetched() if prefetch else self._direct()
+        source = self._prefetched(into) if prefetch else self._direct(into)
         try:
             for frame in source:
                 if limit is not None and count >= limit:
@@ -74,22 +82,39 @@ class VideoReader:
                 f"{self.path}: truncated video: decoded {count} of {self.announced_frames} frames"
             )
 
-    def _direct(self) -> Generator[np.ndarray, None, None]:
-        while True:
+    def _read(self, into: np.ndarray | None, k: int) -> np.ndarray | None:
+        if into is None:
             ok, frame = self._cap.read()
-            if not ok or frame is None:
-                return
-            yield frame
+            return frame if ok else None
+        slot = into[k % len(into)]
+        ok, frame = self._cap.read(slot)
+        if not ok or frame is None:
+            return None
+        if frame is not slot and not np.shares_memory(frame, slot):
+            if frame.shape != slot.shape:
+                raise VideoError(
+                    f"{self.path}: frame {k} is {frame.shape[1]}x{frame.shape[0]}, "
+                    f"not {slot.shape[1]}x{slot.shape[0]} like the video's first"
+                )
+            slot[...] = frame
+        return slot
 
-    def _prefetched(self, depth: int = 6) -> Generator[np.ndarray, None, None]:
-        q: queue.Queue[np.ndarray | None] = queue.Queue(maxsize=depth)
+    def _direct(self, into: np.ndarray | None) -> Generator[np.ndarray, None, None]:
+        k = 0
+        while (frame := self._read(into, k)) is not None:
+            yield frame
+            k += 1
+
+    def _prefetched(self, into: np.ndarray | None) -> Generator[np.ndarray, None, None]:
+        q: queue.Queue[np.ndarray | BaseException | None] = queue.Queue(maxsize=PREFETCH)
         stop = threading.Event()
 
         def work() -> None:
+            k = 0
             try:
                 while not stop.is_set():
-                    ok, frame = self._cap.read()
-                    item = frame if ok and frame is not None else None
+                    item = self._read(into, k)
+                    k += 1
                     while not stop.is_set():
                         try:
                             q.put(item, timeout=0.05)
@@ -98,6 +123,8 @@ class VideoReader:
                             continue
                     if item is None:
                         return
+            except VideoError as e:  # raised where the frames are taken
+                q.put(e)
             except Exception:  # a decoder crash ends the stream; the count check reports it
                 q.put(None)
 
@@ -108,6 +135,8 @@ class VideoReader:
                 item = q.get()
                 if item is None:
                     return
+                if isinstance(item, BaseException):
+                    raise item
                 yield item
         finally:
             stop.set()
