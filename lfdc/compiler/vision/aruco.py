@@ -31,14 +31,6 @@ class MarkerDetections:
     def __len__(self) -> int:
         return int(self.ids.shape[0])
 
-    def merged(self, other: MarkerDetections) -> MarkerDetections:
-        """These markers and those of ``other`` whose ids are not among them."""
-        new = ~np.isin(other.ids, self.ids)
-        return MarkerDetections(
-            np.concatenate([self.ids, other.ids[new]]),
-            np.concatenate([self.corners_px, other.corners_px[new]]),
-        )
-
     def as_dict(self) -> dict[int, np.ndarray]:
         """id -> corners; of repeated ids the last one wins (use for unique markers only)."""
         return {int(i): c for i, c in zip(self.ids, self.corners_px, strict=True)}
@@ -98,9 +90,8 @@ class MarkerDetector:
     adaptive window of a quarter of a side (5 px for 20 px markers: a bit and a half), at
     half the cost of the profile's range of windows. A search window where that misses its
     marker (about one in ten, on noisy or blurred footage) is searched again with the whole
-    range. A quick look at a whole image finds as many markers as the whole range (a third
-    of the cost of 8 ms on heavy noise) but not always the same ones: some markers a single
-    window misses every time, so the caller still needs thorough looks now and then.
+    range. Whole images always get the whole range: a single threshold misses some markers
+    every time, and a robot first seen in a whole-image look would be found seconds late.
     """
 
     def __init__(self, profile: CameraProfile, marker_px: float | None = None) -> None:
@@ -121,10 +112,9 @@ class MarkerDetector:
             params.adaptiveThreshWinSizeMin = params.adaptiveThreshWinSizeMax = size
             self._fast = (params, cv2.aruco.ArucoDetector(dictionary, params))
 
-    def detect(self, gray: np.ndarray, quick: bool = False) -> MarkerDetections:
-        """Markers in the whole image; ``quick``: with the single fitted window, if any."""
-        detector = self._fast[1] if quick and self._fast is not None else self._detector
-        corners, ids, _ = detector.detectMarkers(gray)
+    def detect(self, gray: np.ndarray) -> MarkerDetections:
+        """Markers in the whole image, with the profile's whole range of thresholds."""
+        corners, ids, _ = self._detector.detectMarkers(gray)
         return _pack(corners, ids)
 
     def detect_in(self, gray: np.ndarray, windows: Sequence[SearchWindow]) -> MarkerDetections:

@@ -142,18 +142,11 @@ def track_video(
         for frame, dets in stream:
             full = need_full or n % spec.full_search_every == 0
             shape = frame.shape[:2]
-            windows = robots.search_regions(n, half_px, shape) + corner_rois
             if full:
-                # Every third periodic look is thorough (a marker a single threshold always
-                # misses is still found); the others, and looks for a lost robot, are quick,
-                # and the robots they miss are searched in their windows.
-                quick = n % (3 * spec.full_search_every) != 0
-                found = markers.detect(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), quick=quick)
-                missed = [w for w in windows if w.marker_id not in found.ids] if quick else []
-                if missed:
-                    found = found.merged(markers.detect_in(frame, missed))
+                found = markers.detect(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
             else:
                 # Only the search windows are converted to grey: most of a frame is never read.
+                windows = robots.search_regions(n, half_px, shape) + corner_rois
                 found = markers.detect_in(frame, windows)
             if per_frame:  # this frame's markers move the map before anything is placed
                 fit = fitter.fit(found)
