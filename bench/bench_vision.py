@@ -7,7 +7,7 @@ simulator's own hand, ``EffectsSpec.hand_occluder``, is measured by bench_compil
 Each is tracked with ``track_video`` end to end (decode + detect + track, both passes)
 and compared with its truth. Writes ``bench/results/vision.json``.
 
-    python bench/bench_vision.py [--frames 300] [--robots 4] [--repeats 3]
+    python bench/bench_vision.py [--frames 300] [--robots 4] [--repeats 5]
 
 Targets (issue 4): robot position RMS <= 5 mm, heading <= 2 deg, object position <= 5 mm,
 robots tracked in >= 99 % of frames (>= 95 % with heavy camera effects), >= 300 frames/s.
@@ -203,7 +203,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--robots", type=int, default=4)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
     cases = {

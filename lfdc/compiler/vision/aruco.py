@@ -133,15 +133,10 @@ class MarkerDetector:
                 crop = cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY)
             # Same absolute minimum marker perimeter as in the full image.
             rate = min(self._full_rate * max(h, w) / max(crop.shape), 3.9)
-            found = None
-            if self._fast is not None:
-                found = _search(*self._fast, crop, rate)
-                expected = win.marker_id
-                if (expected is None and not len(found)) or (
-                    expected is not None and expected not in found.ids
-                ):
-                    found = None
-            if found is None:
+            found = _search(*self._fast, crop, rate) if self._fast is not None else None
+            if found is None or (
+                win.marker_id not in found.ids if win.marker_id is not None else not len(found)
+            ):
                 found = _search(self._roi_params, self._roi_detector, crop, rate)
             if len(found):
                 all_ids.append(found.ids)
