@@ -94,7 +94,7 @@ class VideoReader:
             if frame.shape != slot.shape:
                 raise VideoError(
                     f"{self.path}: frame {k} is {frame.shape[1]}x{frame.shape[0]}, "
-                    f"not {slot.shape[1]}x{slot.shape[0]} like the video's first"
+                    f"not the {slot.shape[1]}x{slot.shape[0]} the video announces"
                 )
             slot[...] = frame
         return slot
