@@ -97,9 +97,10 @@ class MarkerDetector:
     def __init__(self, profile: CameraProfile, marker_px: float | None = None) -> None:
         dictionary = load_dictionary(profile.aruco.dictionary, profile.base_dir)
         self._detector = cv2.aruco.ArucoDetector(dictionary, detector_parameters(profile.aruco))
-        # Windows are small, so the perimeter rate (relative to the image) must be rescaled.
-        self._roi_params = detector_parameters(profile.aruco)
-        self._roi_detector = cv2.aruco.ArucoDetector(dictionary, self._roi_params)
+        # Windows are small, so the perimeter rate (relative to the image) is set per window:
+        # detectors of their own, with the profile's range and with the fitted threshold.
+        params = detector_parameters(profile.aruco)
+        self._thorough = (params, cv2.aruco.ArucoDetector(dictionary, params))
         self._full_rate = profile.aruco.min_marker_perimeter_rate
         self._fast: tuple[cv2.aruco.DetectorParameters, cv2.aruco.ArucoDetector] | None = None
         if marker_px is not None:
@@ -137,7 +138,7 @@ class MarkerDetector:
             if found is None or (
                 win.marker_id not in found.ids if win.marker_id is not None else not len(found)
             ):
-                found = _search(self._roi_params, self._roi_detector, crop, rate)
+                found = _search(*self._thorough, crop, rate)
             if len(found):
                 all_ids.append(found.ids)
                 all_corners.append(found.corners_px + np.array([win.x0, win.y0], dtype=np.float64))

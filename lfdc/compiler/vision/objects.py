@@ -116,6 +116,7 @@ class ColourShapeDetector:
         self._min_blob_px = 4
         self._h_key: np.ndarray | None = None
         self._inv = np.eye(3)
+        self._small_to_table = np.eye(3)
         self._mpp = 1.0
 
     def detect(
@@ -138,6 +139,10 @@ class ColourShapeDetector:
         if self._h_key is None or not np.array_equal(self._h_key, pixel_to_table):
             self._h_key = pixel_to_table.copy()
             self._inv = np.linalg.inv(pixel_to_table)
+            # Working-scale pixel centres are at (x + 0.5) * ds - 0.5 in full-scale pixels.
+            shift = 0.5 * ds - 0.5
+            scale = np.array([[ds, 0.0, shift], [0.0, ds, shift], [0.0, 0.0, 1.0]])
+            self._small_to_table = pixel_to_table @ scale
             fh, fw = frame_bgr.shape[:2]
             self._mpp = metres_per_pixel(pixel_to_table, (fw / 2, fh / 2))
             # Pixels (at the working scale) of the smallest object, a third of it as slack.
@@ -180,12 +185,14 @@ class ColourShapeDetector:
                     _mask(hsv, rng.hue, zr.sat, zr.val), cv2.MORPH_OPEN, self._kernel
                 )
                 for d in self._from_mask(zone, colour, "zone", pixel_to_table, (0, 0)):
-                    out.append(self._outlined(d, hsv, rng, pixel_to_table))
+                    out.append(self._outlined(d, hsv, rng))
         return _dedupe(out)
 
-    def _outlined(
-        self, d: ObjectDetection, hsv: np.ndarray, rng: HsvRange, h: np.ndarray
-    ) -> ObjectDetection:
+    def _table_points(self, points: np.ndarray) -> np.ndarray:
+        """Working-scale pixel points (any ``(..., 2)`` shape) in table metres."""
+        return apply_homography(self._small_to_table, points)
+
+    def _outlined(self, d: ObjectDetection, hsv: np.ndarray, rng: HsvRange) -> ObjectDetection:
         """The zone ``d`` sized to the outer edge of its painted outline, when one is seen,
         else to its pale fill plus the profile's ``border_m`` each side."""
         zr = self.table.zones
@@ -202,8 +209,8 @@ class ColourShapeDetector:
         ring = np.argwhere(_mask(sub, rng.hue, (zr.outline_sat_min, 255), zr.val) > 0)
         if len(ring) < 8:
             return fallback
-        px = (ring[:, ::-1].astype(np.float64) + (x0, y0) + 0.5) * ds - 0.5
-        (_, _), (rw, rh), _ = cv2.minAreaRect(apply_homography(h, px).astype(np.float32))
+        tab = self._table_points(ring[:, ::-1] + (x0, y0))
+        (_, _), (rw, rh), _ = cv2.minAreaRect(tab.astype(np.float32))
         # Outermost pixel centres lie half a (downscaled) pixel inside the edge; an edge pixel
         # partly painted reads as outline the more, the more the camera blurs: half a pixel
         # all told, within 1.5 mm of the simulator's zones with a sharp camera or a blurred one.
@@ -243,7 +250,7 @@ class ColourShapeDetector:
                 filled = cv2.countNonZero(mask[y - oy : y - oy + hh, x - ox : x - ox + w])
                 if filled / max(cv2.contourArea(c), 1.0) < self.table.zones.min_fill:
                     continue
-            seen = self._outline(c, h, kind)
+            seen = self._outline(c, kind)
             if seen is None:
                 continue
             side_long, side_short = seen.sides_m
@@ -263,7 +270,7 @@ class ColourShapeDetector:
                 # The colour threshold rounded a small shape's corners off (a triangle's
                 # fill drops below its template's): its half-coverage outline judges it.
                 refined = blend.outline()
-                second = self._outline(refined, h, kind) if refined is not None else None
+                second = self._outline(refined, kind) if refined is not None else None
                 if second is not None and second.shape != "unknown":
                     seen, outline = second, refined
             shape, fill, theta, sym = seen.shape, seen.fill, seen.theta, seen.symmetry
@@ -282,7 +289,7 @@ class ColourShapeDetector:
                 side_long, side_short = _sides_from_area(shape, true_area, aspect)
             heading = math.nan
             if kind == "object" and hier[0, ci, 2] != -1:
-                heading = self._mark_heading(contours, hier, ci, h, (cx, cy), side_long)
+                heading = self._mark_heading(contours, hier, ci, (cx, cy), side_long)
             cpx = map_point(self._inv, cx, cy)
             found.append(
                 ObjectDetection(
@@ -302,13 +309,10 @@ class ColourShapeDetector:
             )
         return found
 
-    def _outline(self, contour: np.ndarray, h: np.ndarray, kind: Kind) -> _Outline | None:
+    def _outline(self, contour: np.ndarray, kind: Kind) -> _Outline | None:
         """Place, size and classify one outline (pixel-centre contour points, working scale)."""
         ds = self.downscale
-        # Working-scale pixel centres (x + 0.5) * ds - 0.5 in full-scale pixels, then table.
-        shift = 0.5 * ds - 0.5
-        to_table = h @ np.array([[ds, 0.0, shift], [0.0, ds, shift], [0.0, 0.0, 1.0]])
-        tab = cv2.perspectiveTransform(contour.astype(np.float64), to_table).astype(np.float32)
+        tab = self._table_points(contour).astype(np.float32)
         m = cv2.moments(tab)
         if m["m00"] <= 0:
             return None
@@ -332,7 +336,6 @@ class ColourShapeDetector:
         contours: tuple[np.ndarray, ...],
         hier: np.ndarray,
         ci: int,
-        h: np.ndarray,
         centre: tuple[float, float],
         side_m: float,
     ) -> float:
@@ -347,9 +350,7 @@ class ColourShapeDetector:
             k = hier[0, k, 0]
         if best is None:
             return math.nan
-        ds = self.downscale
-        px = (best.reshape(-1, 2).astype(np.float64) + 0.5) * ds - 0.5
-        hole = apply_homography(h, px).mean(axis=0)
+        hole = self._table_points(best.reshape(-1, 2)).mean(axis=0)
         dx, dy = hole[0] - centre[0], hole[1] - centre[1]
         if math.hypot(dx, dy) < 0.1 * side_m:
             return math.nan

@@ -112,7 +112,8 @@ def track_video(
     h, h_info = fit_table_homography(video_path, profile)
     table = profile.object_profile()
     detector = detector or ColourShapeDetector(table, spec.object_downscale)
-    markers = MarkerDetector(profile, _marker_side_px(h, profile))
+    marker_px = _marker_side_px(h, profile)
+    markers = MarkerDetector(profile, marker_px)
     fitter = CornerFitter(profile)
     per_frame = profile.homography.mode == "per_frame" and h_info["source"] == "corner_markers"
     alpha = profile.homography.smoothing
@@ -133,7 +134,8 @@ def track_video(
             spec.occluders, (profile.table.width_m, profile.table.height_m), table
         )
         q: dict[str, list] = {k: [] for k in FrameQuality.names() if k != "occluder_cells"}
-        half_px = _robot_window_half_px(h, profile, spec.roi_margin_px)
+        # Half a robot search window: half the marker's diagonal, plus the margin.
+        half_px = marker_px / math.sqrt(2) + spec.roi_margin_px
         corner_rois: list[SearchWindow] = []
         need_full = True
         size = (reader.width, reader.height)
@@ -220,11 +222,6 @@ def _single_cv_thread() -> Iterator[None]:
         yield
     finally:
         cv2.setNumThreads(before)
-
-
-def _robot_window_half_px(h: np.ndarray, profile: CameraProfile, margin_px: int) -> float:
-    """Half the side of a robot search window: the marker's diagonal in pixels, plus margin."""
-    return _marker_side_px(h, profile) / math.sqrt(2) + margin_px
 
 
 def _marker_side_px(h: np.ndarray, profile: CameraProfile) -> float:

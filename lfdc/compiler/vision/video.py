@@ -90,7 +90,7 @@ class VideoReader:
         ok, frame = self._cap.read(slot)
         if not ok or frame is None:
             return None
-        if frame is not slot and not np.shares_memory(frame, slot):
+        if not np.shares_memory(frame, slot):  # reallocated: the frame's size changed
             if frame.shape != slot.shape:
                 raise VideoError(
                     f"{self.path}: frame {k} is {frame.shape[1]}x{frame.shape[0]}, "
