@@ -65,10 +65,27 @@ class SegmentClassifier:
         for rows in by_robot.values():
             rows.sort(key=lambda i: segments[i].start)
             x = np.array([segments[i].features for i in rows], dtype=np.float64)
-            path = viterbi(self.tree.predict_proba(x), log_start, log_step)
+            path = viterbi(self._emissions(x), log_start, log_step)
             for i, k in zip(rows, path, strict=True):
                 out[i] = self.labels[k]
         return out
+
+    def _emissions(self, x: np.ndarray) -> np.ndarray:
+        """The tree's class probabilities, except where the label is known by definition:
+        a robot standing still through a whole piece of a second or more, by nothing that
+        gives, is idle (what a viewer sees, as the ground truth has it), whichever leaf
+        of the tree the piece falls in."""
+        probs = self.tree.predict_proba(x)
+        if "idle" in self.labels:
+            f = {name: x[:, k] for k, name in enumerate(self.manifest["features"])}
+            still = (
+                (f["moving_frac"] == 0.0)
+                & (f["object_moving_frac"] == 0.0)
+                & (f["duration_s"] >= STILL_PIECE_S)
+            )
+            probs[still] = 0.0
+            probs[still, self.labels.index("idle")] = 1.0
+        return probs
 
     def _log_transitions(self) -> tuple[np.ndarray, np.ndarray]:
         table = self.manifest["transitions"]
@@ -80,6 +97,8 @@ class SegmentClassifier:
 
 # Floor under the tree's leaf probabilities: a pure leaf is evidence, not certainty.
 EMISSION_FLOOR = 1e-3
+# A piece this long (s) with its robot still throughout is idle, whatever the tree says.
+STILL_PIECE_S = 1.0
 
 
 def viterbi(emissions: np.ndarray, log_start: np.ndarray, log_step: np.ndarray) -> list[int]:

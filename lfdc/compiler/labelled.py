@@ -106,12 +106,15 @@ def perfect_tracks(truth: object) -> Tracks:
 
 
 def tracks_for(video: Path, cache: bool = True) -> Tracks:
-    """Track a video, reusing ``<video>.tracks.npz`` beside it when present."""
-    from lfdc.compiler.vision.pipeline import track_video
+    """Track a video, reusing ``<video>.tracks.npz`` beside it when that is newer than the
+    video and made by this tracker (:data:`~lfdc.compiler.vision.pipeline.TRACKER_REVISION`)."""
+    from lfdc.compiler.vision.pipeline import TRACKER_REVISION, track_video
 
     cached = video.with_name(video.name + ".tracks.npz")
     if cache and cached.exists() and cached.stat().st_mtime >= video.stat().st_mtime:
-        return Tracks.load(cached)
+        tracks = Tracks.load(cached)
+        if tracks.meta.get("tracker_revision") == TRACKER_REVISION:
+            return tracks
     tracks = track_video(video)
     if cache:
         tracks.save(cached)

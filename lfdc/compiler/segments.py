@@ -1,9 +1,10 @@
 """Per-robot segments of a demo and the features the skill classifier reads.
 
 A robot's timeline is cut at every keypoint it takes part in, at every change of its own
-motion (starts, stops, reverses, slows to a creep or a crawl) and at every behaviour
-trigger; each piece becomes one :class:`RobotSegment` with a feature vector (the paper's
-theta_r summarised over the piece).
+motion (starts, stops, reverses, slows to a creep or a crawl), at every behaviour trigger
+and wherever an object starts or stops giving under a push; each piece becomes one
+:class:`RobotSegment` with a feature vector (the paper's theta_r summarised over the
+piece).
 The decision tree of :mod:`lfdc.compiler.classifier` labels the pieces; consecutive pieces
 with the same label and target merge into one segment.
 """
@@ -84,7 +85,10 @@ def _cuts_for(sig: Signals, j: int, keypoints: list[DemoKeypoint], min_frames: i
     # demonstrator's approach hands over to its move to contact (no keypoint marks it).
     crawl = debounce((sig.robot_speed[:, j] < CRAWL_MPS) & moving, min_frames)
     near = sig.near[:, j, :].any(axis=1) if sig.near.shape[2] else None
-    for series in (moving, backward, slow, crawl, near):
+    # An object giving under a push, or ceasing to, changes what every robot about it
+    # does, as a behaviour trigger would (a slow turn's start makes none).
+    giving = list(sig.object_giving.T)
+    for series in (moving, backward, slow, crawl, near, *giving):
         if series is None:
             continue
         cuts.update(int(f) for f in np.flatnonzero(np.diff(series.astype(np.int8))) + 1)
@@ -166,7 +170,7 @@ def segment_features(sig: Signals, j: int, a: int, b: int, target: int | None) -
         gap = np.where(np.isfinite(gap), gap, 1.0)
         contact = sig.contact[a:b, j, k]
         near = sig.near[a:b, j, k]
-        om = sig.object_moving[a:b, k]
+        om = sig.object_giving[a:b, k]
         touched_by_any = sig.contact[a:b, :, k].any(axis=1)
         th = sig.object_theta[a:b, k]
         turn = float(abs(th[-1] - th[0])) if np.isfinite(th[[0, -1]]).all() else 0.0

@@ -20,6 +20,7 @@ from lfdc.geometry import convex_polygon_distance
 from lfdc.series import true_runs
 
 TURNING_RAD_S = 0.25  # an object turning faster than this is moving
+SLOW_TURN_RAD_S = 0.025  # ... and, pushed, one turning faster than this over 2 s gives
 MAX_TURN_RAD_S = 7.5  # ... and no push turns one faster than this (pivoting: 5)
 PUSH_REACH_M = 0.05  # ... when a robot is this close to push it
 HIDE_MARGIN_FRAMES = 3  # frames either side of a hide whose sightings are suspect
@@ -75,7 +76,9 @@ def angular_speed(theta: np.ndarray, fps: float, half_window: int = 15) -> np.nd
     th = np.concatenate(([0.0], np.cumsum(step)))
     idx = np.arange(n)
     lo, hi = np.maximum(idx - half_window, 0), np.minimum(idx + half_window, n - 1)
-    return np.abs(th[hi] - th[lo]) * fps / (hi - lo)
+    # Over the whole window even where the video's ends cut it short: the median's edge
+    # is noisier, and a turn seen for less than the window is not yet a turn.
+    return np.abs(th[hi] - th[lo]) * fps / max(2 * half_window, 1)
 
 
 def debounce(mask: np.ndarray, min_frames: int) -> np.ndarray:
@@ -264,6 +267,7 @@ class Signals:
     object_theta: np.ndarray  # (T, O) unwrapped, NaN for round objects
     object_visible: np.ndarray  # (T, O) bool
     object_moving: np.ndarray  # (T, O) bool
+    object_giving: np.ndarray  # (T, O) bool: moving, or turning slowly under a push
     gap: np.ndarray  # (T, R, O) robot-object edge gap, m
     contact: np.ndarray  # (T, R, O) bool, phi
     near: np.ndarray  # (T, R, O) bool: within the approach zone of the object
@@ -334,6 +338,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     oth = np.full((t, n_o), np.nan)
     ovis = np.zeros((t, n_o), dtype=bool)
     omoving = np.zeros((t, n_o), dtype=bool)
+    ogiving = np.zeros((t, n_o), dtype=bool)
     gap = np.full((t, n_r, n_o), np.nan)
     for k, idx in enumerate(objects):
         obj = tracks.objects[idx]
@@ -357,10 +362,19 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         gaps = np.where(np.isfinite(gap[:, :, k]), gap[:, :, k], np.inf)
         pushed = gaps.min(axis=1, initial=np.inf) < PUSH_REACH_M
         slow = (v > settings.motion_speed_mps / 2) | (spin > TURNING_RAD_S)
-        omoving[:, k] = hold_through(
-            debounce(((slow & pushed) | (v > settings.motion_speed_mps)) & ovis[:, k], min_frames),
-            held[k],
+        moving = debounce(
+            ((slow & pushed) | (v > settings.motion_speed_mps)) & ovis[:, k], min_frames
         )
+        # Two robots turning a heavy box at 3 degrees a second: no motion to start or stop
+        # at a frame (its start is a blur over seconds, no keypoint), but the box gives
+        # under the push, and the pushers' labels change with it. The contour's jitter,
+        # spread over two seconds, stays below SLOW_TURN_RAD_S.
+        giving = moving.copy()
+        if np.isfinite(oth[:, k]).any():
+            creep = angular_speed(oth[:, k], fps, half_window=round(fps))
+            giving |= debounce((creep > SLOW_TURN_RAD_S) & pushed & ovis[:, k], min_frames)
+        omoving[:, k] = hold_through(moving, held[k])
+        ogiving[:, k] = hold_through(giving, held[k])
 
     # Hysteresis at the camera's resolution (~1.3 mm a pixel in the simulator's footage):
     # contact begins within about a pixel and ends only past two.
@@ -418,6 +432,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         object_theta=oth,
         object_visible=ovis,
         object_moving=omoving,
+        object_giving=ogiving,
         gap=gap,
         contact=contact,
         near=near,

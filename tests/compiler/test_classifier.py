@@ -64,6 +64,24 @@ def test_trained_model_decodes_each_robot_separately(tmp_path) -> None:
     }
 
 
+def test_a_robot_still_through_a_long_piece_is_idle_whatever_the_tree_says() -> None:
+    # A tree that tells idle from approach by the path driven alone (a poor tree).
+    x = np.zeros((40, len(FEATURES)))
+    x[30:, FEATURES.index("path_m")] = 1.0
+    y = ["approach"] * 30 + ["idle"] * 10
+    model = clf.train(x, y, [y[:3]] * 10, seed=0, version=9, sources=["synthetic"])
+
+    def piece(start: int, seconds: float, moving: float) -> RobotSegment:
+        values = dict.fromkeys(FEATURES, 0.0) | {"duration_s": seconds, "moving_frac": moving}
+        return RobotSegment(0, start, start + 10, None, tuple(values[f] for f in FEATURES))
+
+    # The tree calls all of these approach; only the one a second or more long, with the
+    # robot still throughout, is idle.
+    pieces = [piece(0, 2.0, 0.0), piece(10, 0.5, 0.0), piece(20, 2.0, 0.3)]
+    assert model.tree.predict(np.array([p.features for p in pieces])).tolist() == ["approach"] * 3
+    assert model.predict(pieces) == ["idle", "approach", "approach"]
+
+
 def test_manifest_without_transitions_is_refused(tmp_path) -> None:
     x = np.zeros((4, len(FEATURES)))
     model = clf.train(x, ["a"] * 4, [["a"] * 4], seed=0, version=9, sources=[])
@@ -98,3 +116,20 @@ def test_cli_trains_a_classifier_from_recorded_demos(tmp_path) -> None:
     }
     res = CliRunner().invoke(app, ["classifier", "show", str(out)])
     assert res.exit_code == 0 and "approach" in res.output
+
+    # The demos' tracks were kept beside them, and are reused while this tracker made them.
+    from dataclasses import replace
+
+    from lfdc.compiler.labelled import tracks_for
+    from lfdc.compiler.tracks import Tracks
+    from lfdc.compiler.vision.pipeline import TRACKER_REVISION
+
+    cached = demos / "a.mp4.tracks.npz"
+    made = cached.stat().st_mtime_ns
+    assert tracks_for(demos / "a.mp4").meta["tracker_revision"] == TRACKER_REVISION
+    assert cached.stat().st_mtime_ns == made
+    # Tracks an older tracker made are stale: the video is tracked again.
+    old = Tracks.load(cached)
+    replace(old, meta={**old.meta, "tracker_revision": TRACKER_REVISION - 1}).save(cached)
+    assert tracks_for(demos / "a.mp4").meta["tracker_revision"] == TRACKER_REVISION
+    assert Tracks.load(cached).meta["tracker_revision"] == TRACKER_REVISION

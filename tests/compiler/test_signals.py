@@ -7,7 +7,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from lfdc.compiler.keypoints import _changes
+from lfdc.compiler.keypoints import _changes, find_keypoints
+from lfdc.compiler.segments import robot_segments
 from lfdc.compiler.signals import (
     TURNING_RAD_S,
     angular_speed,
@@ -78,7 +79,9 @@ def test_a_one_frame_glitch_is_not_motion() -> None:
     assert v[:26].max() < 0.005 and abs(v[45] - 0.05) < 0.002
 
 
-def _one_robot_one_box(box_x: np.ndarray, robot_x: float) -> Tracks:
+def _one_robot_one_box(
+    box_x: np.ndarray, robot_x: float, box_theta: np.ndarray | None = None
+) -> Tracks:
     n = len(box_x)
     ones, zeros = np.ones(n, bool), np.zeros(n, bool)
     robot = RobotTrack(0, np.full(n, robot_x), np.full(n, 0.3), np.zeros(n), ones, ones)
@@ -91,7 +94,7 @@ def _one_robot_one_box(box_x: np.ndarray, robot_x: float) -> Tracks:
         math.pi / 2,
         box_x,
         np.full(n, 0.3),
-        np.zeros(n),
+        np.zeros(n) if box_theta is None else box_theta,
         ones,
         zeros,
         ones,
@@ -110,6 +113,31 @@ def test_a_slow_drift_is_motion_only_with_a_robot_by_the_object() -> None:
     fast = 0.4 + 0.1 * np.clip((np.arange(n) - 40) / 60, 0, 1)  # 5 cm/s: a leader drives itself
     alone = compute_signals(_one_robot_one_box(fast, 0.1), CompileSettings())
     assert alone.object_moving[50:90, 0].all()
+
+
+def test_a_slow_sustained_turn_gives_under_a_push() -> None:
+    """Two robots turning a heavy box at 3 degrees a second: far below a push's usual turn,
+    so no motion with a start and a stop, but the box gives. The outline's jitter, as big
+    from frame to frame, does not."""
+    n, fps = 300, 30.0
+    t = np.arange(n) / fps
+    turn = np.clip(t - 3.0, 0.0, 4.0) * math.radians(3.0)  # frames 90-210
+    jitter = np.random.default_rng(0).normal(0.0, math.radians(1.0), n)
+    box_x = np.full(n, 0.4)
+    by = 0.4 - 0.025 - 0.02  # the robot's front on the box's left side
+    pushed = compute_signals(_one_robot_one_box(box_x, by, turn + jitter), CompileSettings())
+    assert pushed.object_giving[110:190, 0].all() and not pushed.object_moving.any()
+    assert not pushed.object_giving[:60, 0].any() and not pushed.object_giving[240:, 0].any()
+    # The pusher's timeline is cut where the box starts and stops giving, though no
+    # keypoint marks either, and the piece between says the box moved all along.
+    settings = CompileSettings()
+    pieces = robot_segments(pushed, find_keypoints(pushed), settings.min_event_frames)
+    turning = [p for p in pieces if abs(p.start - 90) <= 10 and abs(p.end - 210) <= 10]
+    assert len(turning) == 1 and turning[0].feature("object_moving_frac") == 1.0
+    alone = compute_signals(_one_robot_one_box(box_x, 0.1, turn + jitter), CompileSettings())
+    assert not alone.object_giving.any()  # no robot by it: the outline's doing
+    still = compute_signals(_one_robot_one_box(box_x, by, jitter), CompileSettings())
+    assert not still.object_giving.any()
 
 
 def test_a_contact_is_held_through_frames_only_interpolated() -> None:

@@ -189,3 +189,50 @@ def test_standing_still_is_idle_whatever_the_operator_meant() -> None:
     t = np.arange(n) / fps
     turn = {3: np.column_stack([0.1 * np.sin(t * 1.5), np.zeros(n), np.zeros(n)])}
     assert idle_when_still(skills, turn, fps) == skills
+
+
+def test_creeping_against_a_turning_box_is_pushing_it() -> None:
+    from lfdc.runtime.demonstrators.record import idle_when_still
+    from lfdc.runtime.groundtruth import SkillInterval
+
+    fps, n = 30.0, 300
+    t = np.arange(n) / fps
+    # A robot creeping at 3 mm/s, below the still threshold, against a box turning at
+    # 3 degrees a second for the middle four seconds.
+    robot = {0: np.column_stack([0.003 * t, np.zeros(n), np.zeros(n)])}
+    turn = np.clip(t - 3.0, 0.0, 4.0) * math.radians(3.0)
+    box = {"box": np.column_stack([np.full(n, 0.2), np.zeros(n), turn])}
+    skills = [SkillInterval(robot=0, skill="rotate", start_frame=0, end_frame=n - 1, target="box")]
+    touching = {(0, "box"): np.ones(n, dtype=bool)}
+    [pushed] = idle_when_still(skills, robot, fps, box, touching)
+    assert pushed.skill == "rotate"
+    assert abs(pushed.start_frame - 90) <= 5 and abs(pushed.end_frame - 210) <= 5
+    # Without touching it, or against a box that does not give, the creep is idle.
+    assert idle_when_still(skills, robot, fps, box, {(0, "box"): np.zeros(n, dtype=bool)}) == []
+    still_box = {"box": np.column_stack([np.full(n, 0.2), np.zeros(n), np.zeros(n)])}
+    assert idle_when_still(skills, robot, fps, still_box, touching) == []
+
+
+def test_transport_labels_only_a_robot_touching_the_box() -> None:
+    """Seed 7000 pushes its box at a slant: the robot beside the box's back corner is as
+    far behind as the corner but centimetres from the box, closing in, not pushing."""
+    from lfdc.geometry import convex_polygon_distance
+    from lfdc.runtime.scene import object_outline
+
+    run = run_demo(generate_scene("object_transport", 7000), 7000)
+    truth = run.recorder.finish("object_transport", 7000, 30.0, np.eye(3), run.success)
+    (box,) = truth.objects
+    side = run.scene.robot_defaults.size_m
+    pushing = 0
+    for s in truth.skills:
+        if s.skill != "transport":
+            continue
+        robot = next(r for r in truth.robots if r.id == s.robot)
+        for f in range(s.start_frame, s.end_frame + 1):
+            a = np.array(object_outline("box", side, robot.x[f], robot.y[f], robot.theta[f]))
+            b = np.array(object_outline(box.shape, box.size_m, box.x[f], box.y[f], box.theta[f]))
+            gap = min(convex_polygon_distance(a, b).min(), convex_polygon_distance(b, a).min())
+            # Labels change at the 20 Hz control ticks: 4 mm then, a few more by the frame.
+            assert gap < 0.007, (s, f, gap)
+            pushing += 1
+    assert pushing > 100

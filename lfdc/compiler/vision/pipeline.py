@@ -43,6 +43,10 @@ from lfdc.errors import VisionError
 
 Progress = Callable[[int, int], None]
 
+# Bumped whenever a change here or below changes the tracks a video gives: saved tracks of
+# another revision are stale (``tracks_for`` tracks their video again).
+TRACKER_REVISION = 2
+
 
 def fit_table_homography(video_path: str | Path, profile: CameraProfile) -> tuple[np.ndarray, dict]:
     """The pixel -> table map of a video (first pass); raises VisionError if corners never show."""
@@ -200,6 +204,7 @@ def track_video(
         profile_name=profile.name,
         meta={
             "lfdc_version": lfdc.__version__,
+            "tracker_revision": TRACKER_REVISION,
             "homography": h_info,
             "homography_mode": profile.homography.mode,
         },

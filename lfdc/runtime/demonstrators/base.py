@@ -15,8 +15,9 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from lfdc.angles import wrap_angle
+from lfdc.geometry import convex_polygon_distance
 from lfdc.runtime.demonstrators.teleop import Teleop, detour, support, unit
-from lfdc.runtime.scene import ObjectSpec, Scene
+from lfdc.runtime.scene import ObjectSpec, Scene, object_outline
 from lfdc.runtime.world import World
 
 CONTROL_EVERY = 3  # physics steps per control tick (20 Hz)
@@ -103,6 +104,20 @@ class Demonstrator:
 
     def touching(self, i: int, oid: str) -> bool:
         return frozenset((f"robot:{self.world.robot_ids[i]}", oid)) in self.world.contacts()
+
+    def gap(self, i: int, oid: str) -> float:
+        """Edge-to-edge distance (m) between robot ``i``'s square and ``oid``'s footprint."""
+        p, c = self.pose(i), self.obj(oid)
+        spec = self.specs[oid]
+        side = self.scene.robot_params(self.scene.robots[i]).size_m
+        robot = np.array(object_outline("box", side, *map(float, p)))
+        obj = np.array(object_outline(spec.shape, spec.size_m, *map(float, c)))
+        return float(
+            min(
+                convex_polygon_distance(robot, obj).min(),
+                convex_polygon_distance(obj, robot).min(),
+            )
+        )
 
     # --- reusable behaviours ------------------------------------------------------------
 
@@ -294,8 +309,10 @@ class Demonstrator:
                     lost = 0
                 elapsed += self.tick_s
                 aim = contact_point(-0.03)
-                # Pushing is touching: fallen a few millimetres back, the robot is closing in.
-                skill = "transport" if behind - ROBOT_HALF_M < 0.004 else "move_to_contact"
+                # Pushing is touching: a few millimetres off, the robot is closing in. (Not
+                # how far it is behind the object: beside a turned box's back corner, that
+                # says touching from centimetres away.)
+                skill = "transport" if self.gap(i, oid) < 0.004 else "move_to_contact"
                 yield (
                     self.teleop.goto(i, p, aim, speed, feedforward_mps=0.02, tol_m=0.0),
                     skill,

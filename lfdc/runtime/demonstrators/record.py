@@ -45,6 +45,7 @@ class TruthRecorder:
         self.visible_rows: list[tuple[bool, ...]] = []
         self.contacts: list[ContactEvent] = []
         self.skills: list[SkillInterval] = []
+        self.touch_rows: list[set[frozenset[str]]] = []
         self._touch: set[frozenset[str]] = set()
         self._open: dict[int, tuple[str, str | None, int]] = {}
 
@@ -65,6 +66,7 @@ class TruthRecorder:
                 if kind is not None:
                     self.contacts.append(ContactEvent(frame=k, kind=kind, a=a, b=b, event=event))  # type: ignore[arg-type]
         self._touch = set(touching)
+        self.touch_rows.append(self._touch)
         for rid, (skill, target) in zip(state.robot_ids, skills, strict=True):
             current = self._open.get(rid)
             if current is not None and (current[0], current[1]) != (skill, target):
@@ -92,11 +94,22 @@ class TruthRecorder:
         for rid in list(self._open):
             self._close(rid, self.frames - 1)
         rp = np.array(self.robot_rows).reshape(self.frames, -1, 3)
-        ids = [r.id for r in self.scene.robots]
-        self.skills = idle_when_still(
-            self.skills, {rid: rp[:, i] for i, rid in enumerate(ids)}, fps
-        )
         op = np.array(self.object_rows).reshape(self.frames, -1, 3)
+        ids = [r.id for r in self.scene.robots]
+        # Who pushes what: a leader or an intruder drives itself, whoever touches it.
+        pushing = {
+            (rid, o.id): np.array([frozenset((f"robot:{rid}", o.id)) in t for t in self.touch_rows])
+            for rid in ids
+            for o in self.scene.objects
+            if o.kind == "object"
+        }
+        self.skills = idle_when_still(
+            self.skills,
+            {rid: rp[:, i] for i, rid in enumerate(ids)},
+            fps,
+            {o.id: op[:, j] for j, o in enumerate(self.scene.objects)},
+            pushing,
+        )
         robots = [
             RobotTrack(
                 id=r.id, x=_col(rp[:, i, 0]), y=_col(rp[:, i, 1]), theta=_col(rp[:, i, 2], 5)
@@ -138,40 +151,66 @@ class TruthRecorder:
 
 
 # A robot slower than this (the compiler's default motion threshold), turning slower than
-# this, for this long, is standing still.
+# this, for this long, is standing still ...
 STILL_MPS = 0.01
 STILL_RAD_S = 0.3
 STILL_MIN_S = 0.3
+# ... unless it pushes an object that gives: one drifting faster than this, or turning
+# faster than this, over two seconds (the compiler's thresholds for a pushed object).
+GIVING_MPS = STILL_MPS / 2
+GIVING_RAD_S = 0.025
+
+
+def _rates(p: np.ndarray, fps: float, half: int) -> tuple[np.ndarray, np.ndarray]:
+    """Speed (m/s) and turn rate (rad/s) of (T, 3) poses over ``2 * half`` frames."""
+    n = len(p)
+    idx = np.arange(n)
+    lo, hi = np.maximum(idx - half, 0), np.minimum(idx + half, n - 1)
+    span = np.maximum(hi - lo, 1) / fps
+    heading = np.unwrap(p[:, 2])
+    return (
+        np.hypot(p[hi, 0] - p[lo, 0], p[hi, 1] - p[lo, 1]) / span,
+        np.abs(heading[hi] - heading[lo]) / span,
+    )
 
 
 def idle_when_still(
-    skills: list[SkillInterval], poses: dict[int, np.ndarray], fps: float
+    skills: list[SkillInterval],
+    poses: dict[int, np.ndarray],
+    fps: float,
+    objects: dict[str, np.ndarray] | None = None,
+    pushing: dict[tuple[int, str], np.ndarray] | None = None,
 ) -> list[SkillInterval]:
     """Skill intervals with the stretches where their robot stands still cut out.
 
     Labels say what a viewer sees: a robot waiting at its slot for the leader to move, or
     pressing against something that does not give, is idle whatever the operator meant.
-    ``poses`` holds each robot's (T, 3) true poses.
+    But a robot creeping against its target while the target turns or slides (two robots
+    turning a heavy box at 3 degrees a second) is pushing it, however slowly it goes.
+    ``poses`` holds each robot's (T, 3) true poses, ``objects`` each object's, and
+    ``pushing[(robot, object)]`` the frames the two touch.
     """
     still: dict[int, np.ndarray] = {}
     for rid, p in poses.items():
-        half = 2  # speeds over 5 frames: the physics' sub-millimetre settling is no motion
-        n = len(p)
-        idx = np.arange(n)
-        lo, hi = np.maximum(idx - half, 0), np.minimum(idx + half, n - 1)
-        span = np.maximum(hi - lo, 1) / fps
-        v = np.hypot(p[hi, 0] - p[lo, 0], p[hi, 1] - p[lo, 1]) / span
-        heading = np.unwrap(p[:, 2])
-        w = np.abs(heading[hi] - heading[lo]) / span
+        # Speeds over 5 frames: the physics' sub-millimetre settling is no motion.
+        v, w = _rates(p, fps, 2)
         # Only runs of at least STILL_MIN_S count: a robot reversing passes through zero.
-        keep = np.zeros(n, dtype=bool)
+        keep = np.zeros(len(p), dtype=bool)
         for a, b in true_runs((v < STILL_MPS) & (w < STILL_RAD_S)):
             if b - a >= round(STILL_MIN_S * fps):
                 keep[a:b] = True
         still[rid] = keep
+    giving: dict[str, np.ndarray] = {}
+    for oid, p in (objects or {}).items():
+        v, w = _rates(p, fps, round(fps))
+        giving[oid] = (v > GIVING_MPS) | (w > GIVING_RAD_S)
     out: list[SkillInterval] = []
     for s in skills:
-        for a, b in true_runs(~still[s.robot][s.start_frame : s.end_frame + 1]):
+        idle = still[s.robot]
+        touch = (pushing or {}).get((s.robot, s.target or ""))
+        if touch is not None and s.target in giving:
+            idle = idle & ~(touch & giving[s.target])
+        for a, b in true_runs(~idle[s.start_frame : s.end_frame + 1]):
             out.append(
                 s.model_copy(
                     update={
