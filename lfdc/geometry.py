@@ -20,3 +20,12 @@ def convex_polygon_distance(points: np.ndarray, vertices: np.ndarray) -> np.ndar
     cross = ab[..., 0] * ap[..., 1] - ab[..., 1] * ap[..., 0]
     inside = np.all(cross >= 0.0, axis=-1) | np.all(cross <= 0.0, axis=-1)
     return np.where(inside, -dist, dist)
+
+
+def convex_polygon_gap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Edge-to-edge gap between convex polygons ``a`` (..., K, 2) and ``b`` (..., L, 2),
+    0 where they overlap: the nearest vertex of either to the other."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    a_to_b = convex_polygon_distance(a, b[..., None, :, :]).min(axis=-1)
+    b_to_a = convex_polygon_distance(b, a[..., None, :, :]).min(axis=-1)
+    return np.maximum(np.minimum(a_to_b, b_to_a), 0.0)

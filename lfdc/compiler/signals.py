@@ -16,7 +16,7 @@ from scipy.ndimage import binary_dilation, median_filter
 
 from lfdc.compiler.tracks import ObjectTrack, Tracks
 from lfdc.dsl.header import CompileSettings
-from lfdc.geometry import convex_polygon_distance
+from lfdc.geometry import convex_polygon_distance, convex_polygon_gap
 from lfdc.series import true_runs
 
 TURNING_RAD_S = 0.25  # an object turning faster than this is moving
@@ -171,13 +171,6 @@ def square_vertices(x: np.ndarray, y: np.ndarray, theta: np.ndarray, side_m: flo
     return np.stack([vx, vy], axis=-1)
 
 
-def polygon_gap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Gap (T,) between convex polygons (T, K, 2) in every frame; 0 when they overlap."""
-    gaps = [point_polygon_gap(a[:, i, 0], a[:, i, 1], b) for i in range(a.shape[1])]
-    gaps += [point_polygon_gap(b[:, i, 0], b[:, i, 1], a) for i in range(b.shape[1])]
-    return np.min(gaps, axis=0)
-
-
 def object_footprint(obj: ObjectTrack, centre: np.ndarray) -> np.ndarray | None:
     """(T, K, 2) corners of a box's or triangle's footprint at ``centre`` (T, 2) in every
     frame; None for a cylinder, which is round.
@@ -203,7 +196,7 @@ def robot_object_gap(
     if footprint is None:
         gap = point_polygon_gap(centre[:, 0], centre[:, 1], body) - obj.size_m[0] / 2
     else:
-        gap = polygon_gap(body, footprint)
+        gap = convex_polygon_gap(body, footprint)
     return np.where(obj.valid, gap, np.nan)
 
 

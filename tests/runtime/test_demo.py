@@ -216,7 +216,7 @@ def test_creeping_against_a_turning_box_is_pushing_it() -> None:
 def test_transport_labels_only_a_robot_touching_the_box() -> None:
     """Seed 7000 pushes its box at a slant: the robot beside the box's back corner is as
     far behind as the corner but centimetres from the box, closing in, not pushing."""
-    from lfdc.geometry import convex_polygon_distance
+    from lfdc.geometry import convex_polygon_gap
     from lfdc.runtime.scene import object_outline
 
     run = run_demo(generate_scene("object_transport", 7000), 7000)
@@ -231,7 +231,7 @@ def test_transport_labels_only_a_robot_touching_the_box() -> None:
         for f in range(s.start_frame, s.end_frame + 1):
             a = np.array(object_outline("box", side, robot.x[f], robot.y[f], robot.theta[f]))
             b = np.array(object_outline(box.shape, box.size_m, box.x[f], box.y[f], box.theta[f]))
-            gap = min(convex_polygon_distance(a, b).min(), convex_polygon_distance(b, a).min())
+            gap = convex_polygon_gap(a, b)
             # Labels change at the 20 Hz control ticks: 4 mm then, a few more by the frame.
             assert gap < 0.007, (s, f, gap)
             pushing += 1

@@ -31,6 +31,17 @@ Detect = Callable[[int, np.ndarray], list[ObjectDetection]]
 DEPTH = 8  # frames in flight: enough to ride out a slow frame (a whole-frame search) on either side
 
 
+@contextlib.contextmanager
+def opencv_single_threaded() -> Iterator[None]:
+    """OpenCV's own worker threads off for the block, and back as they were after it."""
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(before)
+
+
 def detected_ahead(reader: VideoReader, detect: Detect) -> Iterator[tuple[np.ndarray, list]]:
     """Each frame of ``reader`` with ``detect(n, frame)``, computed up to ``DEPTH`` frames ahead."""
     if "fork" in mp.get_all_start_methods():
@@ -73,12 +84,8 @@ def _in_process(reader: VideoReader, detect: Detect) -> Iterator[tuple[np.ndarra
     sys.stderr.flush()
     # A forked copy has only this thread: OpenCV's pool threads must not be there to wait
     # for (a hang), so the copy starts with OpenCV single-threaded.
-    threads = cv2.getNumThreads()
-    cv2.setNumThreads(1)
-    try:
+    with opencv_single_threaded():
         worker.start()
-    finally:
-        cv2.setNumThreads(threads)
     child.close()
     pending: deque[np.ndarray] = deque()
     try:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
@@ -24,7 +23,7 @@ import numpy as np
 
 import lfdc
 from lfdc.compiler.tracks import FrameQuality, Tracks
-from lfdc.compiler.vision.ahead import detected_ahead
+from lfdc.compiler.vision.ahead import detected_ahead, opencv_single_threaded
 from lfdc.compiler.vision.aruco import MarkerDetections, MarkerDetector, SearchWindow
 from lfdc.compiler.vision.homography import (
     CornerFitter,
@@ -128,7 +127,10 @@ def track_video(
     def detect(n: int, frame: np.ndarray) -> list[ObjectDetection]:
         return detector.detect(frame, h, with_zones=n % spec.zone_every == 0)
 
-    with VideoReader(video_path) as reader, _single_cv_thread():
+    # OpenCV's own worker threads off while tracking: the decoder, the object finder and
+    # the marker search already keep both cores busy, and OpenCV's pool only adds switching
+    # (a sixth more CPU per frame).
+    with VideoReader(video_path) as reader, opencv_single_threaded():
         fps = reader.fps
         total = reader.announced_frames
         robots = RobotTracker(profile.robots.id_min, profile.robots.id_max, fps)
@@ -214,19 +216,6 @@ def track_video(
 def _no_detections(frames: Iterator[np.ndarray]) -> Iterator[tuple[np.ndarray, list]]:
     """Frames whose objects are found later (after the markers have moved the map)."""
     return ((frame, []) for frame in frames)
-
-
-@contextmanager
-def _single_cv_thread() -> Iterator[None]:
-    """OpenCV's own worker threads off while tracking: the decoder, the object finder and
-    the marker search already keep both cores busy, and OpenCV's pool only adds switching
-    (a sixth more CPU per frame)."""
-    before = cv2.getNumThreads()
-    cv2.setNumThreads(1)
-    try:
-        yield
-    finally:
-        cv2.setNumThreads(before)
 
 
 def _marker_side_px(h: np.ndarray, profile: CameraProfile) -> float:

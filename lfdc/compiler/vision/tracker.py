@@ -135,16 +135,13 @@ class RobotTracker:
                 if gap % 4:
                     continue
                 half = min(half_px + self.window_growth_px * gap, self.max_window_half_px)
-                x0, y0 = int(max(p1[0] - half, 0)), int(max(p1[1] - half, 0))
-                x1, y1 = int(min(p1[0] + half, w)), int(min(p1[1] + half, h))
-                if x1 > x0 and y1 > y0:
-                    out.append(SearchWindow(x0, y0, x1, y1, rid))
-                continue
-            half = half_px + self.window_growth_px * (gap - 1)
-            pred = p1
-            if len(hist) == 2:
-                f0, p0 = hist[0]
-                pred = p1 + (p1 - p0) / max(f1 - f0, 1) * (frame - f1)
+                pred = p1
+            else:
+                half = half_px + self.window_growth_px * (gap - 1)
+                pred = p1
+                if len(hist) == 2:
+                    f0, p0 = hist[0]
+                    pred = p1 + (p1 - p0) / max(f1 - f0, 1) * (frame - f1)
             x0, y0 = int(max(pred[0] - half, 0)), int(max(pred[1] - half, 0))
             x1, y1 = int(min(pred[0] + half, w)), int(min(pred[1] + half, h))
             if x1 > x0 and y1 > y0:

@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from lfdc.angles import wrap_angle
-from lfdc.geometry import convex_polygon_distance
+from lfdc.geometry import convex_polygon_gap
 from lfdc.runtime.demonstrators.teleop import Teleop, detour, support, unit
 from lfdc.runtime.scene import ObjectSpec, Scene, object_outline
 from lfdc.runtime.world import World
@@ -112,12 +112,7 @@ class Demonstrator:
         side = self.scene.robot_params(self.scene.robots[i]).size_m
         robot = np.array(object_outline("box", side, *map(float, p)))
         obj = np.array(object_outline(spec.shape, spec.size_m, *map(float, c)))
-        return float(
-            min(
-                convex_polygon_distance(robot, obj).min(),
-                convex_polygon_distance(obj, robot).min(),
-            )
-        )
+        return float(convex_polygon_gap(robot, obj))
 
     # --- reusable behaviours ------------------------------------------------------------
 
