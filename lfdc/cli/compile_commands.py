@@ -96,7 +96,7 @@ def train_classifier(
             help="seed of the tree; recorded demos use seeds seed*1000+1000+i (poor camera: +500)"
         ),
     ] = 0,
-    version: Annotated[int, typer.Option(help="version to store it as")] = 6,
+    version: Annotated[int, typer.Option(help="version to store it as")] = 7,
     output: Annotated[
         Path | None,
         typer.Option("-o", "--output", help="folder to write (default: the skill library)"),

@@ -140,8 +140,8 @@ def train(
     seed: int,
     version: int,
     sources: list[str],
-    max_depth: int = 10,
-    min_samples_leaf: int = 5,
+    max_depth: int = 12,
+    min_samples_leaf: int = 10,
 ) -> SegmentClassifier:
     """Fit the tree on features ``x`` (rows in :data:`FEATURES` order) and labels ``y``, and
     the label chain on ``sequences`` (each robot's labels in time order)."""

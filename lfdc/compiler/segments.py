@@ -50,6 +50,7 @@ FEATURES: tuple[str, ...] = (
     "until_contact_s",
     "gap_mean_m",
     "gap_max_m",
+    "pushed_by_other_frac",
 )
 
 # Context horizon (s): how far before and after a piece the classifier looks for contacts.
@@ -159,6 +160,7 @@ def segment_features(sig: Signals, j: int, a: int, b: int, target: int | None) -
             object_turn_rad=0.0,
             object_shift_m=0.0,
             object_moves_alone=0.0,
+            pushed_by_other_frac=0.0,
             toward_object_mps=0.0,
             target_appeared=0.0,
             since_contact_s=CONTEXT_S,
@@ -192,6 +194,9 @@ def segment_features(sig: Signals, j: int, a: int, b: int, target: int | None) -
             object_turn_rad=turn,
             object_shift_m=float(np.hypot(*(sig.object_xy[b - 1, k] - sig.object_xy[a, k]))),
             object_moves_alone=float((om & ~touched_by_any).mean()),
+            # A partner pushing the object this robot trails (moving to contact), not a
+            # leader driving off by itself (followed: an approach).
+            pushed_by_other_frac=float((om & touched_by_any & ~contact).mean()),
             # Closing in or backing off: a retreat drives away from its object even when a
             # pushed object runs away from a robot that follows it.
             toward_object_mps=_toward(sig, j, k, a, b),

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import binary_dilation, median_filter
 
-from lfdc.compiler.tracks import ObjectTrack, Tracks
+from lfdc.compiler.tracks import ObjectTrack, Tracks, lead_in_frames
 from lfdc.dsl.header import CompileSettings
 from lfdc.geometry import convex_polygon_distance, convex_polygon_gap
 from lfdc.series import true_runs
@@ -105,16 +105,25 @@ def hold_through(mask: np.ndarray, unseen: np.ndarray, only: bool | None = None)
     """``mask`` with each run of ``unseen`` frames set to the value on both sides of it,
     when that is the same (and is ``only``, if given): what changes and changes back while
     an occluder hides the object is the interpolation's doing, not the demonstration's. A
-    run the value differs across keeps its one change; a run at either end takes the value
-    on its seen side."""
+    run the value differs across keeps its one change; so does a run at either end of the
+    video, which has one side only: a robot first seen near another, after a hand that
+    covered it from the start, came near while hidden, not at frame 0."""
     out = np.asarray(mask, dtype=bool).copy()
-    n = len(out)
     for a, b in true_runs(unseen):
-        before = out[a - 1] if a > 0 else None
-        after = out[b] if b < n else None
-        side = [v for v in (before, after) if v is not None]
-        if side and all(v == side[0] for v in side) and (only is None or side[0] == only):
-            out[a:b] = side[0]
+        if a == 0 or b == len(out):
+            continue
+        before, after = out[a - 1], out[b]
+        if before == after and (only is None or before == only):
+            out[a:b] = before
+    return out
+
+
+def _before_first_sighting(valid: np.ndarray, lead_in: int) -> np.ndarray:
+    """The frames before the first ``valid`` one, when that comes after ``lead_in`` frames."""
+    out = np.zeros(len(valid), dtype=bool)
+    first = int(np.argmax(valid)) if valid.any() else len(valid)
+    if first >= lead_in:
+        out[:first] = True
     return out
 
 
@@ -326,6 +335,10 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     # broken unseen stays: a robot may truly reach an object, or another robot, unseen.
     held = [_widen(h) for h in hidden]
     robot_held = [_widen(r.valid & ~r.observed) for r in robots]
+    # Before a robot is first seen (a hand over it from the start) its position is its first
+    # sighting's, carried back: what it is near or touching then came about unseen, and is
+    # dated to that sighting, not to frame 0 (unless it is seen within the lead-in).
+    unseen_yet = [_before_first_sighting(r.valid, lead_in_frames(fps)) for r in robots]
     rxy = np.stack([rx, ry], axis=-1)
     oxy = np.zeros((t, n_o, 2))
     oth = np.full((t, n_o), np.nan)
@@ -383,6 +396,8 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
             )
             contact[:, j, k] = hold_through(contact[:, j, k], held[k] | robot_held[j], only=True)
             near[:, j, k] = debounce(hysteresis(g, near_m, near_m + 0.01), min_frames)
+            contact[:, j, k] &= ~unseen_yet[j]
+            near[:, j, k] &= ~unseen_yet[j]
 
     robot_near = np.zeros((t, n_r, n_r), dtype=bool)
     prox = settings.proximity_distance_m
@@ -391,6 +406,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
             d = np.hypot(rx[:, a] - rx[:, b], ry[:, a] - ry[:, b])
             m = debounce(hysteresis(d, prox, prox * 1.2), min_frames)
             m = hold_through(m, robot_held[a] | robot_held[b], only=True)
+            m &= ~(unseen_yet[a] | unseen_yet[b])
             robot_near[:, a, b] = robot_near[:, b, a] = m
 
     object_contact = np.zeros((t, n_o, n_o), dtype=bool)

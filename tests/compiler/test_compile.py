@@ -84,7 +84,7 @@ def test_transport_needs_a_learned_skill(compiled: dict) -> None:
 
 def test_classifier_store_is_checked(tmp_path: Path) -> None:
     model = clf.load()
-    assert model.id == "segment_skills@6"
+    assert model.id == "segment_skills@7"
     folder = clf.save(model, tmp_path / "c")
     assert clf.load(folder).manifest["labels"] == model.manifest["labels"]
     (folder / "tree.pkl").write_bytes(b"not a tree")

@@ -205,3 +205,34 @@ def test_a_contact_is_held_through_a_robots_hide_and_the_sightings_beside_it() -
         replace(tracks, robots=(replace(robot, x=reach),), objects=(box,)), CompileSettings()
     )
     assert sig.contact[28:37, 0, 0].all() and not sig.contact[:25, 0, 0].any()
+
+
+def test_a_robot_first_seen_late_came_near_when_first_seen() -> None:
+    """Robot 1 is under a hand from the start and first seen at frame 30, beside robot 0:
+    they came together unseen, so their proximity begins at frame 30, not at frame 0 (where
+    only robot 1's first sighting, carried back, puts it). Within the half-second lead-in,
+    a first sighting is where the robot was all along. A robot seen at frames 0-1, then
+    hidden until 30, is judged by its bridge across the hide."""
+    n = 60
+    tracks = _one_robot_one_box(np.full(n, 0.6), 0.2)
+    ones = np.ones(n, bool)
+    near_x = np.full(n, 0.25)  # 5 cm from robot 0 in every frame it has a position
+
+    def with_robot_1(x: np.ndarray, first_seen: int) -> np.ndarray:
+        seen = np.arange(n) >= first_seen
+        robot = RobotTrack(1, np.where(seen, x, np.nan), np.full(n, 0.3), np.zeros(n), seen, seen)
+        both = replace(tracks, robots=(tracks.robots[0], robot))
+        return compute_signals(both, CompileSettings()).robot_near[:, 0, 1]
+
+    late = with_robot_1(near_x, 30)
+    assert not late[:30].any() and late[30:].all()
+    assert with_robot_1(near_x, 10).all()  # seen within the lead-in: near all along
+    # Seen far at frames 0-1, hidden, found near at 30: the bridge closes in across the
+    # hide, and the proximity begins where it does, not at frame 0.
+    x = np.where(np.arange(n) < 30, 0.4 - 0.15 * np.arange(n) / 30, 0.25)
+    seen = (np.arange(n) < 2) | (np.arange(n) >= 30)
+    bridged = RobotTrack(1, x, np.full(n, 0.3), np.zeros(n), seen, ones)
+    near = compute_signals(
+        replace(tracks, robots=(tracks.robots[0], bridged)), CompileSettings()
+    ).robot_near[:, 0, 1]
+    assert not near[:10].any() and near[30:].all()
