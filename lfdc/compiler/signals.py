@@ -106,8 +106,9 @@ def hold_through(mask: np.ndarray, unseen: np.ndarray, only: bool | None = None)
     when that is the same (and is ``only``, if given): what changes and changes back while
     an occluder hides the object is the interpolation's doing, not the demonstration's. A
     run the value differs across keeps its one change; so does a run at either end of the
-    video, which has one side only: a robot first seen near another, after a hand that
-    covered it from the start, came near while hidden, not at frame 0."""
+    video, which has one side only: a robot seen for two frames before a hand covers it
+    (the hide, widened, starts at frame 0) came near another when its bridge says, not
+    since frame 0."""
     out = np.asarray(mask, dtype=bool).copy()
     for a, b in true_runs(unseen):
         if a == 0 or b == len(out):
