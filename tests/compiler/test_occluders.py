@@ -173,6 +173,23 @@ def test_a_hide_is_bridged_by_its_chord_without_rates_across_hides() -> None:
     assert chord[20:61].min() >= 0.2 and chord[20:61].max() <= x[61]
 
 
+@pytest.mark.parametrize(("end_rate_deg", "turn_deg"), [(1.4, 184.2), (0.0, -175.8)])
+def test_a_half_turn_under_a_hand_goes_the_way_the_ends_turn(
+    end_rate_deg: float, turn_deg: float
+) -> None:
+    # Still at 140 deg until frame 20, hidden 20..60, seen again at -35.8 deg and turning
+    # on at end_rate_deg a frame: either way round is about half a turn.
+    n = 80
+    f = np.arange(n)
+    th = np.where(f < 20, np.radians(140.0), np.radians(-35.8 + end_rate_deg * (f - 61)))
+    x, y = np.full(n, 0.3), np.full(n, 0.3)
+    have = (f < 20) | (f > 60)
+    bridge_gaps(x, y, th, have, 10, 0.01, excused=~have)
+    turned = np.diff(np.unwrap(th[19:62]))
+    assert np.degrees(turned.sum()) == pytest.approx(turn_deg)
+    assert (np.sign(turned) == np.sign(turn_deg)).all()  # one way round, no doubling back
+
+
 def _track(rows: dict[int, tuple[float, float, bool]], area: float = 0.0064):
     from lfdc.compiler.vision.filters import ConstantVelocityKalman
     from lfdc.compiler.vision.tracker import _Track

@@ -76,9 +76,9 @@ def bridge_gaps(
     the same place (within ``static_tol_m``) before and after it: a box hidden under a hand
     for two seconds has not moved. Frames marked ``excused`` (something was seen covering
     it) do not count towards a gap's length. ``theta`` is interpolated along the shorter
-    way round its ``theta_period``. Without ``rates_across_hides``, a gap with excused
-    frames is bridged by its chord instead of by the rates at its ends. Leading and
-    trailing gaps stay invalid (never extrapolate).
+    way round its ``theta_period`` (near half a period, the way its ends turn). Without
+    ``rates_across_hides``, a gap with excused frames is bridged by its chord instead of
+    by the rates at its ends. Leading and trailing gaps stay invalid (never extrapolate).
     """
     valid = have.copy()
     idx = np.flatnonzero(have)
@@ -103,12 +103,34 @@ def bridge_gaps(
             vb = None if hide else _end_rate(arr, have, b, +1)
             arr[a + 1 : b] = _hermite(arr[a], arr[b], va, vb, span, t)
         if math.isfinite(theta[a]) and math.isfinite(theta[b]):
-            tb = unwrap_to(theta[b], theta[a], theta_period)
             wa = None if hide else _end_rate(theta, have, a, -1, theta_period)
             wb = None if hide else _end_rate(theta, have, b, +1, theta_period)
+            tb = _turn_way(
+                theta[a], unwrap_to(theta[b], theta[a], theta_period), wa, wb, theta_period
+            )
             theta[a + 1 : b] = _hermite(theta[a], tb, wa, wb, span, t)
         valid[a + 1 : b] = True
     return valid
+
+
+# A turn within this fraction of a period of half a period (15 degrees of a robot's full
+# turn) is about as long either way round: the short way is a guess.
+_HALF_TURN_TIE = 1 / 24
+# End rates (rad/frame) below this are noise, not a turn under way.
+_TURNING_RAD_PER_FRAME = math.radians(0.5)
+
+
+def _turn_way(ta: float, tb: float, wa: float | None, wb: float | None, period: float) -> float:
+    """``tb`` (the short way from ``ta``) or a period the other way round, for a turn
+    near half a period: a robot turning half round under a hand shows neither way, but
+    one seen still turning as it went under or came out turned that way."""
+    turn = tb - ta
+    if abs(turn) < period * (0.5 - _HALF_TURN_TIE):
+        return tb
+    rate = (wa or 0.0) + (wb or 0.0)
+    if abs(rate) < _TURNING_RAD_PER_FRAME or rate * turn > 0:
+        return tb
+    return tb - math.copysign(period, turn)
 
 
 def _hermite(

@@ -44,7 +44,7 @@ Progress = Callable[[int, int], None]
 
 # Bumped whenever a change here or below changes the tracks a video gives: saved tracks of
 # another revision are stale (``tracks_for`` tracks their video again).
-TRACKER_REVISION = 2
+TRACKER_REVISION = 3
 
 
 def fit_table_homography(video_path: str | Path, profile: CameraProfile) -> tuple[np.ndarray, dict]:
