@@ -129,16 +129,15 @@ class RobotTracker:
         for rid, hist in self._last_px.items():
             f1, p1 = hist[-1]
             gap = frame - f1
+            pred = p1
             if gap > self.window_frames:
                 # Hidden for longer (a hand over it): a wide window around where it was,
                 # every fourth frame, until the periodic whole-frame search.
                 if gap % 4:
                     continue
                 half = min(half_px + self.window_growth_px * gap, self.max_window_half_px)
-                pred = p1
             else:
                 half = half_px + self.window_growth_px * (gap - 1)
-                pred = p1
                 if len(hist) == 2:
                     f0, p0 = hist[0]
                     pred = p1 + (p1 - p0) / max(f1 - f0, 1) * (frame - f1)
