@@ -126,8 +126,8 @@ def _radial_ceiling(robots: int, seed: int, trials: int) -> float:
     import numpy as np
 
     from lfdc.runtime.baseline.env import RING_RADIUS_M
-    from lfdc.runtime.scene import generate_scene
-    from lfdc.runtime.success import encircled
+    from lfdc.sim.generate import generate_scene
+    from lfdc.sim.success import encircled
 
     ok = 0
     for i in range(trials):

@@ -48,7 +48,7 @@ DEMO_ROBOTS = 3
 def compile_demo(family: str, seed: int, folder: Path) -> Path:
     """Record one demo of ``family``, compile it, and return the task file."""
     from lfdc.compiler.compile import compile_video
-    from lfdc.runtime.demonstrators import record_demo
+    from lfdc.sim.demonstrators.record import record_demo
 
     video = record_demo(family, seed, DEMO_ROBOTS, folder / f"{family}.mp4")
     path = compile_video(video).save(folder / f"{family}.yaml")

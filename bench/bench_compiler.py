@@ -47,9 +47,10 @@ from lfdc.compiler.signals import compute_signals, debounce
 from lfdc.dsl.header import CompileSettings
 from lfdc.errors import LfdcError
 from lfdc.files import atomic_write_text
-from lfdc.runtime.demonstrators import DEMONSTRATORS, record_demo
-from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
-from lfdc.runtime.scene import EffectsSpec
+from lfdc.sim.demonstrators.record import record_demo
+from lfdc.sim.families import FAMILIES
+from lfdc.sim.groundtruth import DemoGroundTruth, truth_path_for
+from lfdc.sim.scene import EffectsSpec
 
 RESULTS = Path(__file__).resolve().parent / "results" / "compiler.json"
 TOLERANCE_FRAMES = 3
@@ -303,7 +304,7 @@ def run(per_task: int, camera: str, tmp: Path, first_seed: int) -> dict:
     tally = Tally()
     per_demo: list[dict] = []
     skipped: list[dict] = []
-    for task in DEMONSTRATORS:
+    for task in FAMILIES.names():
         done, seed = 0, first_seed - 1
         while done < per_task:
             seed += 1

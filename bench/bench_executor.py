@@ -23,8 +23,8 @@ from machine import machine_info, utc_now
 
 from lfdc.dsl.taskfile import load_task
 from lfdc.runtime.executor import Executor
-from lfdc.runtime.scene import generate_scene
-from lfdc.runtime.world import World
+from lfdc.sim.generate import generate_scene
+from lfdc.sim.world import World
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = Path(__file__).parent / "results" / "executor.json"

@@ -1,7 +1,7 @@
 """Vision tracking benchmark: speed and accuracy against exact ground truth.
 
 Two sources of video, both real mp4v files: demos recorded by the simulator
-(``lfdc.runtime.demonstrators.record_demo``, truth in ``<video>.truth.json``), and
+(``lfdc.sim.demonstrators.record_demo``, truth in ``<video>.truth.json``), and
 ``lfdc.compiler.vision.synthetic`` scenes (the heaviest with a hand-sized occluder; the
 simulator's own hand, ``EffectsSpec.hand_occluder``, is measured by bench_compiler).
 Each is tracked with ``track_video`` end to end (decode + detect + track, both passes)
@@ -166,9 +166,9 @@ def sim_truth_accuracy(tracks: Tracks, truth) -> dict[str, float]:
 
 def run_sim_case(task: str, effects: dict | None, repeats: int, tmp: Path) -> dict:
     """Record one simulator demo, then time ``repeats`` end-to-end runs."""
-    from lfdc.runtime.demonstrators import record_demo
-    from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
-    from lfdc.runtime.scene import EffectsSpec
+    from lfdc.sim.demonstrators.record import record_demo
+    from lfdc.sim.groundtruth import DemoGroundTruth, truth_path_for
+    from lfdc.sim.scene import EffectsSpec
 
     fx = EffectsSpec(**effects) if effects else None
     video = record_demo(task, 1, None, tmp / f"{task}.mp4", effects=fx)
@@ -214,7 +214,7 @@ def main() -> None:
     results = {}
     with tempfile.TemporaryDirectory() as d:
         try:
-            import lfdc.runtime.demonstrators  # noqa: F401
+            import lfdc.sim.demonstrators  # noqa: F401
 
             have_sim = True
         except ImportError:

@@ -23,9 +23,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from machine import machine_info, utc_now
 
-from lfdc.runtime.camera import OverheadCamera
-from lfdc.runtime.scene import EffectsSpec, ObjectSpec, RobotSpec, Scene
-from lfdc.runtime.world import World
+from lfdc.sim.camera import OverheadCamera
+from lfdc.sim.scene import EffectsSpec, ObjectSpec, RobotSpec, Scene
+from lfdc.sim.world import World
 
 OUT = Path(__file__).parent / "results" / "world.json"
 

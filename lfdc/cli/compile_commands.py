@@ -110,13 +110,16 @@ def train_classifier(
     from lfdc.errors import LfdcError
 
     if record_per_task or record_strong_per_task:
-        from lfdc.runtime.demonstrators import DEMONSTRATORS, record_demo
-        from lfdc.runtime.scene import EffectsSpec
+        from lfdc.sim.demonstrators.record import record_demo
+        from lfdc.sim.families import FAMILIES
+        from lfdc.sim.scene import EffectsSpec
 
         base = 1000 + 1000 * seed
-        jobs = [(t, base + i, False) for t in DEMONSTRATORS for i in range(record_per_task)]
+        jobs = [(t, base + i, False) for t in FAMILIES.names() for i in range(record_per_task)]
         jobs += [
-            (t, base + 500 + i, True) for t in DEMONSTRATORS for i in range(record_strong_per_task)
+            (t, base + 500 + i, True)
+            for t in FAMILIES.names()
+            for i in range(record_strong_per_task)
         ]
         for task, demo_seed, strong in track(jobs, description="recording demos"):
             target = demos / f"{task}_{demo_seed}{'_strong' if strong else ''}.mp4"
@@ -128,7 +131,7 @@ def train_classifier(
         raise LfdcError(
             f"{demos}: no demo videos with ground truth (record them with `lfdc demo record`)"
         )
-    from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
+    from lfdc.sim.groundtruth import DemoGroundTruth, truth_path_for
 
     # A demonstration whose task failed (a robot stuck pushing) teaches the wrong labels.
     failed = [v for v in videos if not DemoGroundTruth.load(truth_path_for(v)).success]

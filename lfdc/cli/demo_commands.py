@@ -9,30 +9,23 @@ import typer
 
 from lfdc.errors import LfdcError
 
-TASKS = (
-    "intruder_attack",
-    "leader_follower",
-    "object_transport",
-    "object_rotate",
-    "colour_sorting",
-)
-
 demo_app = typer.Typer(
     help="Record demonstration videos (with ground truth beside them).", no_args_is_help=True
 )
 
 
 def _check_task(task: str) -> None:
-    if task not in TASKS:
-        from lfdc.dsl.yamlio import did_you_mean
+    from lfdc.sim.families import FAMILIES
 
-        raise LfdcError(f"unknown task '{task}'{did_you_mean(task, TASKS)}; run 'lfdc demo list'")
+    FAMILIES.get(task)  # an unknown name is a one-line error naming the known ones
 
 
 @demo_app.command("list")
 def list_tasks() -> None:
-    """Print the task names, one a line."""
-    for name in TASKS:
+    """Print the task family names, one a line."""
+    from lfdc.sim.families import FAMILIES
+
+    for name in FAMILIES.names():
         typer.echo(name)
 
 
@@ -65,8 +58,9 @@ def record(
         TimeRemainingColumn,
     )
 
-    from lfdc.runtime.demonstrators import record_demo, run_demo
-    from lfdc.runtime.scene import EffectsSpec, generate_scene
+    from lfdc.sim.demonstrators.record import record_demo, run_demo
+    from lfdc.sim.generate import generate_scene
+    from lfdc.sim.scene import EffectsSpec
 
     effects = EffectsSpec(seed=seed) if clean else None
     if count is None:
@@ -75,7 +69,7 @@ def record(
         with Progress(TextColumn("{task.description}"), BarColumn(), transient=True) as bar:
             bar.add_task(f"recording {task} seed {seed}", total=None)
             path = record_demo(task, seed, robots, out, effects=effects)
-        from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
+        from lfdc.sim.groundtruth import DemoGroundTruth, truth_path_for
 
         truth = DemoGroundTruth.load(truth_path_for(path))
         note = "" if truth.success else " (warning: the task did not succeed in this demo)"

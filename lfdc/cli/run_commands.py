@@ -49,8 +49,9 @@ def run(
     from rich.table import Table
 
     from lfdc.errors import ExecutionError, LfdcError
-    from lfdc.runtime.scene import generate_scene, load_scene
     from lfdc.runtime.trial import run_trial, task_family
+    from lfdc.sim.generate import generate_scene
+    from lfdc.sim.scene import load_scene
 
     task = _load_checked(task_file)
     if scene_file is not None:
@@ -58,7 +59,7 @@ def run(
             raise LfdcError("--robots applies to random scenes; edit the scene file instead")
         scene = load_scene(scene_file)
     else:
-        scene = generate_scene(task_family(task), seed, robots)
+        scene = generate_scene(task_family(task).name, seed, robots)
     console = Console(stderr=True)
     recorder = _Recorder(scene, record) if record is not None else None
     try:
@@ -159,7 +160,7 @@ class _Recorder:
         import cv2
 
         from lfdc.errors import LfdcError, VideoError
-        from lfdc.runtime.camera import OverheadCamera
+        from lfdc.sim.camera import OverheadCamera
 
         if out.suffix.lower() != ".mp4":
             raise LfdcError(f"{out}: the video must be an .mp4 file")

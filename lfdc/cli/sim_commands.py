@@ -22,7 +22,8 @@ def generate(
     robots: Annotated[int | None, typer.Option("--robots", min=1, max=10)] = None,
 ) -> None:
     """Write a random scene of TASK (same seed, same scene)."""
-    from lfdc.runtime.scene import generate_scene, save_scene
+    from lfdc.sim.generate import generate_scene
+    from lfdc.sim.scene import save_scene
 
     save_scene(generate_scene(task, seed, robots), out)
     typer.echo(f"wrote {out}")
@@ -47,9 +48,9 @@ def view(
     import cv2
     import numpy as np
 
-    from lfdc.runtime.camera import OverheadCamera
-    from lfdc.runtime.scene import load_scene
-    from lfdc.runtime.world import World, WorldState
+    from lfdc.sim.camera import OverheadCamera
+    from lfdc.sim.scene import load_scene
+    from lfdc.sim.world import World, WorldState
 
     scene = load_scene(scene_file)
     if out.suffix.lower() != ".mp4":
@@ -65,7 +66,7 @@ def view(
         if not writer.isOpened():
             raise VideoError(f"{out}: cannot open an mp4v video writer")
         if truth is not None:
-            from lfdc.runtime.groundtruth import DemoGroundTruth
+            from lfdc.sim.groundtruth import DemoGroundTruth
 
             run = DemoGroundTruth.load(truth)
             base = World(scene).state()
@@ -84,7 +85,7 @@ def view(
                 writer.write(cam.render(state))
                 frames += 1
         elif demo:
-            from lfdc.runtime.demonstrators import run_demo
+            from lfdc.sim.demonstrators.record import run_demo
 
             def write(state: WorldState) -> None:
                 nonlocal frames

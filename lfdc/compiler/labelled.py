@@ -123,7 +123,7 @@ def tracks_for(video: Path, cache: bool = True) -> Tracks:
 
 def label_demo(video: Path, settings: CompileSettings | None = None) -> LabelledDemo:
     """Cut a recorded demo into pieces and label each by its ground truth's majority skill."""
-    from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
+    from lfdc.sim.groundtruth import DemoGroundTruth, truth_path_for
 
     cfg = settings or CompileSettings()
     truth = DemoGroundTruth.load(truth_path_for(video))

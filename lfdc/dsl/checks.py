@@ -18,8 +18,8 @@ import networkx as nx
 from lfdc.dsl import entities as ent
 from lfdc.dsl.goals import goal_references
 from lfdc.dsl.graph import Keypoint, Segment, TaskGraph
-from lfdc.dsl.yamlio import did_you_mean
 from lfdc.skills_lib.registry import SkillRegistry
+from lfdc.suggest import did_you_mean
 
 Loc = tuple[int | str, ...]
 
@@ -46,9 +46,18 @@ _GOAL_FIELD_KINDS: dict[str, frozenset[str]] = {
 def check_task(task: TaskGraph, registry: SkillRegistry) -> list[Problem]:
     """Every semantic problem of ``task``, in file order."""
     problems: list[Problem] = []
-    for check in (_duplicate_ids, _references, _keypoint_order, _skills, _graph):
+    for check in (_family, _duplicate_ids, _references, _keypoint_order, _skills, _graph):
         problems.extend(check(task, registry))
     return problems
+
+
+def _family(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
+    if task.family is None:
+        return
+    from lfdc.sim.families import FAMILIES  # the simulator's families, as `lfdc eval` has them
+
+    if task.family not in FAMILIES:
+        yield Problem(("family",), _unknown("task family", task.family, FAMILIES.names()))
 
 
 def _duplicate_ids(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:

@@ -23,9 +23,8 @@ SkillRef = Annotated[
     str,
     Field(pattern=r"^[a-z][a-z0-9_]*@[0-9]+$", description="skill name@version, e.g. approach@1"),
 ]
-TaskFamily = Literal[
-    "intruder_attack", "leader_follower", "object_transport", "object_rotate", "colour_sorting"
-]
+# A task family's name (lfdc.sim.families); `lfdc validate` checks it is registered.
+FamilyName = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$")]
 KeypointType = Literal[
     "object_robot", "object_object", "robot_robot", "behaviour_trigger", "boundary"
 ]
@@ -122,7 +121,7 @@ class TaskGraph(StrictModel):
 
     format_version: Literal[1] = FORMAT_VERSION
     task: Identifier
-    family: TaskFamily | None = None
+    family: FamilyName | None = None
     description: str = ""
     source: SourceDemo | None = None
     compiled_with: CompileSettings | None = None

@@ -9,7 +9,6 @@ load through :func:`load_model`.
 
 from __future__ import annotations
 
-import difflib
 import enum
 import io
 import os
@@ -26,6 +25,7 @@ from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.error import MarkedYAMLError
 
 from lfdc.errors import FileFormatError
+from lfdc.suggest import did_you_mean
 
 ModelT = TypeVar("ModelT", bound=pydantic.BaseModel)
 Loc = tuple[int | str, ...]
@@ -262,28 +262,20 @@ def _walk(model: Any, loc: Loc) -> tuple[Loc, Any]:
     return tuple(yaml_path), owner
 
 
-def _suggest(word: str, options: Iterable[str]) -> str:
-    match = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
-    return f" (did you mean '{match[0]}'?)" if match else ""
-
-
-def did_you_mean(word: str, options: Iterable[str]) -> str:
-    """A ``" (did you mean 'x'?)"`` hint, or an empty string when nothing is close."""
-    return _suggest(word, options)
-
-
 def _message(err: Any, owner: Any, key: int | str | None) -> str:
     kind = err["type"]
     if kind == "extra_forbidden":
         known = list(owner.model_fields) if owner is not None else []
-        return f"unknown key '{key}'{_suggest(str(key), known)}"
+        return f"unknown key '{key}'{did_you_mean(str(key), known)}"
     if kind == "missing":
         return "required field is missing"
     if kind == "union_tag_invalid":
         ctx = err.get("ctx", {})
         tags = [t.strip(" '") for t in str(ctx.get("expected_tags", "")).split(",")]
         tag = ctx.get("tag", "")
-        return f"unknown type '{tag}', expected one of {', '.join(tags)}{_suggest(str(tag), tags)}"
+        return (
+            f"unknown type '{tag}', expected one of {', '.join(tags)}{did_you_mean(str(tag), tags)}"
+        )
     if kind == "union_tag_not_found":
         return f"missing the '{err.get('ctx', {}).get('discriminator', 'type').strip(chr(39))}' key"
     msg = str(err["msg"])

@@ -20,7 +20,7 @@ from lfdc.dsl.graph import TaskGraph
 from lfdc.dsl.vocab import size_class_of
 from lfdc.errors import PlanError
 from lfdc.runtime.allocation import assign
-from lfdc.runtime.scene import ObjectSpec, Scene, ZoneSpec
+from lfdc.sim.scene import ObjectSpec, Scene, ZoneSpec
 
 
 @dataclass(frozen=True)

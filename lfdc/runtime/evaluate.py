@@ -20,8 +20,8 @@ from typing import Any
 
 from lfdc.dsl.graph import TaskGraph
 from lfdc.files import atomic_write_text
-from lfdc.runtime.scene import generate_scene
 from lfdc.runtime.trial import TrialResult, run_trial, task_family
+from lfdc.sim.generate import generate_scene
 
 SEED_DERIVATION = "trial i uses scene seed = seed + i"
 
@@ -97,7 +97,7 @@ def evaluate(
     on_result: Callable[[TrialResult], None] | None = None,
 ) -> EvalReport:
     """Run ``trials`` randomised trials of ``task`` on scenes of its family."""
-    family = task_family(task)
+    family = task_family(task).name
     n_workers = max(1, min(workers or os.cpu_count() or 1, trials))
     t0 = time.perf_counter()
     results: list[TrialResult] = []

@@ -42,8 +42,8 @@ from lfdc.runtime.segments import (
     SegmentState,
 )
 from lfdc.runtime.sensing import ObjectTracker
-from lfdc.runtime.success import Rollout
-from lfdc.runtime.world import World
+from lfdc.sim.success import Rollout
+from lfdc.sim.world import World
 from lfdc.skills_lib.base import Observation, Status
 from lfdc.skills_lib.drive import DriveLimits
 from lfdc.skills_lib.registry import SkillRegistry, default_registry

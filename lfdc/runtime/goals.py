@@ -37,7 +37,7 @@ from lfdc.runtime.planner import (
     footprint_for,
     plan_approach_path,
 )
-from lfdc.runtime.scene import ObjectSpec
+from lfdc.sim.scene import ObjectSpec
 from lfdc.skills_lib.base import SkillTarget
 
 # The skill is asked to get this fraction of the goal tolerance close, so that its own

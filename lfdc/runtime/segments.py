@@ -13,7 +13,7 @@ from lfdc.dsl.graph import Segment
 from lfdc.errors import ExecutionError
 from lfdc.runtime.binding import Binding
 from lfdc.runtime.goals import GoalResolver
-from lfdc.runtime.success import Rollout
+from lfdc.sim.success import Rollout
 from lfdc.skills_lib.base import Skill
 
 

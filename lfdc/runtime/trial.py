@@ -1,7 +1,7 @@
 """One trial: scene -> world -> executor -> verdict.
 
 A trial succeeds when the executor finished every segment *and* the paper's success check
-(:mod:`lfdc.runtime.success`) passes on what was recorded; either alone can be fooled (a
+(its family's check, :mod:`lfdc.sim.families`) passes on what was recorded; either alone can be fooled (a
 skill that stops near but not on a ring, a check that passes by accident mid-run).
 """
 
@@ -15,9 +15,10 @@ from typing import Any, Literal
 from lfdc.dsl.graph import TaskGraph
 from lfdc.errors import LfdcError
 from lfdc.runtime.executor import ExecutionResult, Executor, ExecutorConfig
-from lfdc.runtime.scene import Scene
-from lfdc.runtime.success import Verdict, judge
-from lfdc.runtime.world import World
+from lfdc.sim.families import FAMILIES, TaskFamily
+from lfdc.sim.scene import Scene
+from lfdc.sim.success import Verdict
+from lfdc.sim.world import World
 
 Outcome = Literal["success", "failure", "error"]
 
@@ -40,28 +41,31 @@ class TrialResult:
         return asdict(self)
 
 
-def task_family(task: TaskGraph) -> str:
+def task_family(task: TaskGraph) -> TaskFamily:
     """The task's scene family; a task file without ``family`` cannot be evaluated."""
     if task.family is None:
         raise LfdcError(
             f"task '{task.task}' has no 'family': add e.g. 'family: intruder_attack' to the file"
         )
-    return task.family
+    return FAMILIES.get(task.family)
 
 
 def judge_params(task: TaskGraph, result: ExecutionResult) -> dict[str, Any]:
-    """The task file's numbers the family's success check needs (ring radius, line spacing)."""
+    """The task file's numbers its family's success check reads (``check_params``: a ring's
+    radius, a line's spacing), and which robots it judges: those of the segments with
+    those goals."""
+    wanted = task_family(task).check_params
     params: dict[str, Any] = {}
     rows: list[int] = []
     index = {r: i for i, r in enumerate(result.rollout.robot_ids)}
     for seg in task.segments:
-        goal = seg.goal
-        if goal.type == "formation_ring":
-            params["radius_m"] = goal.radius_m
-        elif goal.type == "formation_line":
-            params["spacing_m"] = goal.spacing_m
-        else:
+        fields = wanted.get(seg.goal.type)
+        if fields is None:
             continue
+        for param, field_name in fields.items():
+            value = getattr(seg.goal, field_name, None)
+            if value is not None:
+                params[param] = value
         rows += [index[r] for r in result.binding.robots_of(seg.roles) if index[r] not in rows]
     if rows:
         params["robot_rows"] = sorted(rows)
@@ -89,7 +93,7 @@ def run_trial(
             time.perf_counter() - t0,
         )  # fmt: skip
     result = executor.run(raise_on_failure=False)
-    verdict: Verdict = judge(family, result.rollout, **judge_params(task, result))
+    verdict: Verdict = family.judge(result.rollout, **judge_params(task, result))
     if not result.success:
         outcome: Outcome = "failure"
         reason = result.reason

@@ -9,7 +9,6 @@ imports no controller, torch or SB3: entry points load on :meth:`SkillRegistry.m
 
 from __future__ import annotations
 
-import difflib
 import importlib
 import re
 from collections.abc import Iterable, Iterator
@@ -17,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from lfdc.errors import UnknownSkillError
+from lfdc.suggest import did_you_mean
 
 SKILL_REF = re.compile(r"^(?P<name>[a-z][a-z0-9_]*)@(?P<version>[0-9]+)$")
 
@@ -111,12 +111,12 @@ class SkillRegistry:
 
     def suggestion(self, ref: str) -> str:
         """A ``" (did you mean 'x'?)"`` hint for an unknown id, or ``""``."""
-        close = difflib.get_close_matches(ref, self.ids(), n=1, cutoff=0.6)
-        if not close:
+        hint = did_you_mean(ref, self.ids())
+        if not hint:
             name = ref.split("@", 1)[0]
             versions = [s.id for s in self if s.name == name]
-            close = versions[-1:]
-        return f" (did you mean '{close[0]}'?)" if close else ""
+            hint = f" (did you mean '{versions[-1]}'?)" if versions else ""
+        return hint
 
     def get(self, ref: str) -> SkillSpec:
         try:

@@ -94,8 +94,8 @@ def test_cli_trains_a_classifier_from_recorded_demos(tmp_path) -> None:
     from typer.testing import CliRunner
 
     from lfdc.cli import app
-    from lfdc.runtime.demonstrators import record_demo
-    from lfdc.runtime.scene import EffectsSpec
+    from lfdc.sim.demonstrators.record import record_demo
+    from lfdc.sim.scene import EffectsSpec
 
     demos = tmp_path / "demos"
     record_demo("intruder_attack", 1, None, demos / "a.mp4")

@@ -16,8 +16,8 @@ import pytest
 from lfdc.compiler import classifier as clf
 from lfdc.compiler.compile import CompileResult, compile_tracks, compile_video
 from lfdc.dsl.taskfile import load_task, validate_task_file
-from lfdc.runtime.demonstrators import record_demo
-from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
+from lfdc.sim.demonstrators.record import record_demo
+from lfdc.sim.groundtruth import DemoGroundTruth, truth_path_for
 
 SEEDS = {"intruder_attack": 7, "leader_follower": 7, "object_transport": 7}
 
@@ -206,8 +206,8 @@ def test_cli_compile_writes_task_timeline_and_debug_video(compiled: dict, tmp_pa
 def test_compiled_behaviour_task_runs_on_a_new_scene(
     compiled: dict, task: str, robots: int
 ) -> None:
-    from lfdc.runtime.scene import generate_scene
     from lfdc.runtime.trial import run_trial
+    from lfdc.sim.generate import generate_scene
 
     _, result = compiled[task]
     trial = run_trial(result.task, generate_scene(task, 4242, robots=robots))

@@ -11,8 +11,8 @@ from lfdc.compiler.labelled import perfect_tracks
 from lfdc.compiler.signals import compute_signals
 from lfdc.compiler.tracks import lead_in_frames
 from lfdc.dsl.header import CompileSettings
-from lfdc.runtime.demonstrators import run_demo
-from lfdc.runtime.scene import generate_scene
+from lfdc.sim.demonstrators.record import run_demo
+from lfdc.sim.generate import generate_scene
 
 
 def test_an_appearance_is_a_keypoint_unless_in_the_lead_in() -> None:

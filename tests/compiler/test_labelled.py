@@ -8,8 +8,8 @@ from lfdc.compiler.keypoints import find_keypoints
 from lfdc.compiler.labelled import perfect_tracks
 from lfdc.compiler.signals import compute_signals
 from lfdc.dsl.header import CompileSettings
-from lfdc.runtime.demonstrators import run_demo
-from lfdc.runtime.scene import generate_scene
+from lfdc.sim.demonstrators.record import run_demo
+from lfdc.sim.generate import generate_scene
 
 
 def test_perfect_tracks_see_the_simulators_contacts() -> None:

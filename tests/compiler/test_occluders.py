@@ -20,9 +20,10 @@ from lfdc.compiler.vision.synthetic import (
     SynthScene,
     write_video,
 )
-from lfdc.runtime.camera import OverheadCamera
-from lfdc.runtime.scene import EffectsSpec, generate_scene
-from lfdc.runtime.world import World
+from lfdc.sim.camera import OverheadCamera
+from lfdc.sim.generate import generate_scene
+from lfdc.sim.scene import EffectsSpec
+from lfdc.sim.world import World
 
 FPS = 30.0
 

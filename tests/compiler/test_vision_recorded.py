@@ -12,9 +12,10 @@ import pytest
 from lfdc.compiler.tracks import Tracks
 from lfdc.compiler.vision import default_profile, track_video
 
-demonstrators = pytest.importorskip("lfdc.runtime.demonstrators")
-groundtruth = pytest.importorskip("lfdc.runtime.groundtruth")
-scene_mod = pytest.importorskip("lfdc.runtime.scene")
+demonstrators = pytest.importorskip("lfdc.sim.demonstrators.record")
+groundtruth = pytest.importorskip("lfdc.sim.groundtruth")
+scene_mod = pytest.importorskip("lfdc.sim.scene")
+from lfdc.sim.generate import generate_scene  # noqa: E402
 
 HEAVY = {
     "seed": 3,
@@ -113,10 +114,10 @@ def test_zone_of_the_table_frames_hue_is_found(colour: str) -> None:
     # The table's brown frame shares orange's hue: its ring encloses every zone, which must
     # still count as an outer boundary.
     from lfdc.compiler.vision.objects import ColourShapeDetector
-    from lfdc.runtime.camera import OverheadCamera
-    from lfdc.runtime.world import World
+    from lfdc.sim.camera import OverheadCamera
+    from lfdc.sim.world import World
 
-    scene = scene_mod.generate_scene("object_transport", 1)
+    scene = generate_scene("object_transport", 1)
     zone = scene.zones[0].model_copy(update={"colour": colour})
     scene = scene.model_copy(update={"zones": [zone]})
     cam = OverheadCamera(scene.camera, scene.table)
@@ -138,10 +139,10 @@ def test_object_sizes_are_true_for_every_colour(shape: str, strong: bool) -> Non
     # on the light table; the half-contrast edge is right for all of them.
     from lfdc.compiler.vision.objects import ColourShapeDetector
     from lfdc.dsl.vocab import PALETTE_BGR
-    from lfdc.runtime.camera import OverheadCamera
-    from lfdc.runtime.world import World
+    from lfdc.sim.camera import OverheadCamera
+    from lfdc.sim.world import World
 
-    scene = scene_mod.generate_scene("colour_sorting", 2)
+    scene = generate_scene("colour_sorting", 2)
     template = scene.objects[0]
     objects = [
         template.model_copy(

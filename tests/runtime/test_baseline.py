@@ -21,8 +21,8 @@ from lfdc.runtime.baseline.env import (
     episode_seconds,
 )
 from lfdc.runtime.baseline.rewards import RewardWeights, assign_slots, line_reward, ring_reward
-from lfdc.runtime.scene import generate_scene
-from lfdc.runtime.success import path_slots
+from lfdc.sim.generate import generate_scene
+from lfdc.sim.success import path_slots
 
 CASES = [("intruder_attack", 3), ("intruder_attack", 5), ("leader_follower", 4)]
 

@@ -9,11 +9,12 @@ import pytest
 from lfdc.dsl.graph import TaskGraph
 from lfdc.dsl.taskfile import load_task
 from lfdc.errors import ExecutionError
+from lfdc.robot import RobotModel
 from lfdc.runtime.executor import Executor, SegmentFailed
-from lfdc.runtime.scene import RobotParams, generate_scene
-from lfdc.runtime.success import judge
 from lfdc.runtime.trial import judge_params, run_trial
-from lfdc.runtime.world import World
+from lfdc.sim.families import FAMILIES
+from lfdc.sim.generate import generate_scene
+from lfdc.sim.world import World
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -33,7 +34,7 @@ def test_intruder_example_finishes_on_a_generated_scene(robots: int) -> None:
     assert seg.state == "done" and len(seg.robots) == robots
     # The segment starts at the behaviour trigger (the intruder appears), not before.
     assert seg.started_s is not None and seg.started_s >= appear_s - 1e-9
-    verdict = judge("intruder_attack", result.rollout, **judge_params(task, result))
+    verdict = FAMILIES.get("intruder_attack").judge(result.rollout, **judge_params(task, result))
     assert verdict.success, verdict.reason
 
 
@@ -54,7 +55,7 @@ def test_a_blocked_robot_fails_its_segment_with_a_reason() -> None:
     task = example("intruder_attack")
     scene = generate_scene("intruder_attack", 7, 3)
     dead = scene.robots[1].model_copy(
-        update={"params": RobotParams(drive_force_n=1e-6, drive_torque_nm=1e-9)}
+        update={"params": RobotModel(drive_force_n=1e-6, drive_torque_nm=1e-9)}
     )
     scene.robots[1] = dead  # motors with no traction: the robot cannot move
     world = World(scene)

@@ -15,8 +15,8 @@ from lfdc.dsl.graph import TaskGraph
 from lfdc.errors import PlanError
 from lfdc.runtime.binding import bind, role_sizes
 from lfdc.runtime.executor import Executor, SegmentFailed
-from lfdc.runtime.scene import generate_scene
-from lfdc.runtime.world import World
+from lfdc.sim.generate import generate_scene
+from lfdc.sim.world import World
 from lfdc.skills_lib.base import Observation, Skill, SkillTarget, Status, WheelCommand
 from lfdc.skills_lib.registry import SkillRegistry, SkillSpec
 

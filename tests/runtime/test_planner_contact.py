@@ -156,9 +156,9 @@ def test_a_robot_starting_inside_a_clearance_zone_can_leave_it():
 )
 def test_planned_contacts_reached_around_the_box_then_pushing_moves_it_as_planned(mode, theta):
     """In the simulator: robots start on the goal side, go round, touch, then push."""
-    world_mod = pytest.importorskip("lfdc.runtime.world")
+    world_mod = pytest.importorskip("lfdc.sim.world")
     from lfdc.runtime.allocation import allocate_slots
-    from lfdc.runtime.scene import ObjectSpec, RobotSpec, Scene
+    from lfdc.sim.scene import ObjectSpec, RobotSpec, Scene
     from lfdc.skills_lib.base import Observation, SkillTarget, Status
     from lfdc.skills_lib.pd import Approach, MoveToContact
 

@@ -76,9 +76,9 @@ def test_infeasible_lines_raise_naming_the_segment():
 
 
 def test_followers_track_the_resolved_line_behind_a_simulated_leader():
-    world_mod = pytest.importorskip("lfdc.runtime.world")
+    world_mod = pytest.importorskip("lfdc.sim.world")
     from lfdc.runtime.allocation import allocate_slots
-    from lfdc.runtime.scene import LeaderPath, ObjectSpec, RobotSpec, Scene
+    from lfdc.sim.scene import LeaderPath, ObjectSpec, RobotSpec, Scene
     from lfdc.skills_lib.base import Observation, SkillTarget, Status
     from lfdc.skills_lib.pd import Approach
 

@@ -26,7 +26,8 @@ def test_run_random_scene_and_record(tmp_path: Path) -> None:
 
 
 def test_run_a_scene_file(tmp_path: Path) -> None:
-    from lfdc.runtime.scene import generate_scene, save_scene
+    from lfdc.sim.generate import generate_scene
+    from lfdc.sim.scene import save_scene
 
     scene = save_scene(generate_scene("intruder_attack", 8, 4), tmp_path / "scene.yaml")
     result = runner.invoke(
@@ -37,11 +38,13 @@ def test_run_a_scene_file(tmp_path: Path) -> None:
 
 
 def test_run_failure_exits_1_with_the_segment(tmp_path: Path) -> None:
-    from lfdc.runtime.scene import RobotParams, generate_scene, save_scene
+    from lfdc.robot import RobotModel
+    from lfdc.sim.generate import generate_scene
+    from lfdc.sim.scene import save_scene
 
     scene = generate_scene("intruder_attack", 8, 3)
     scene.robots[0] = scene.robots[0].model_copy(
-        update={"params": RobotParams(drive_force_n=1e-6, drive_torque_nm=1e-9)}
+        update={"params": RobotModel(drive_force_n=1e-6, drive_torque_nm=1e-9)}
     )
     path = save_scene(scene, tmp_path / "blocked.yaml")
     result = runner.invoke(

@@ -250,12 +250,12 @@ def test_retarget_moves_the_goal_mid_segment():
     assert status is Status.RUNNING and commands[1][0] > 0 and commands[1][1] > 0
 
 
-world_mod = pytest.importorskip("lfdc.runtime.world")
+world_mod = pytest.importorskip("lfdc.sim.world")
 
 
 def test_pd_skills_push_a_box_in_the_simulator():
     from lfdc.runtime.planner import footprint_for, plan_push_contacts
-    from lfdc.runtime.scene import ObjectSpec, RobotSpec, Scene
+    from lfdc.sim.scene import ObjectSpec, RobotSpec, Scene
 
     scene = Scene(
         robots=[RobotSpec(id=1, x=0.15, y=0.3, theta=0.0)],
@@ -324,7 +324,7 @@ def world_loop(world, skill, targets, seconds):
 @pytest.mark.parametrize("seed", [0, 1])
 def test_five_robots_form_a_planned_ring_in_the_simulator(seed):
     from lfdc.runtime.planner import RingPlanner, footprint_for
-    from lfdc.runtime.scene import ObjectSpec, RobotSpec, Scene
+    from lfdc.sim.scene import ObjectSpec, RobotSpec, Scene
 
     rng = np.random.default_rng(seed)
     starts: list[np.ndarray] = []

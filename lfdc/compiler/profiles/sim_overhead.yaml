@@ -1,4 +1,4 @@
-# Camera profile of the rendered overhead setup (lfdc.runtime.camera.OverheadCamera).
+# Camera profile of the rendered overhead setup (lfdc.sim.camera.OverheadCamera).
 # Copy this file and edit it for another lab: dictionary, marker sizes, table size and the
 # corner-marker layout are all the tracker needs to know. Units: metres, pixels, frames.
 name: sim_overhead

@@ -24,7 +24,7 @@ from lfdc.raster import fill_polygon
 TABLE_BGR = (150, 152, 155)
 FLOOR_BGR = (50, 50, 50)
 SKIN_BGR = (120, 150, 205)
-ZONE_OUTLINE_M = 0.004  # as lfdc.runtime.camera paints goal zones
+ZONE_OUTLINE_M = 0.004  # as lfdc.sim.camera paints goal zones
 
 
 @dataclass(frozen=True)

@@ -3,9 +3,9 @@
 One centralised agent drives every robot (the paper's SAC has a shared critic over all
 robots): the action is the (left, right) wheel speeds of all N robots in [-1, 1], scaled to
 the robots' top wheel speed; control runs at 10 Hz, six 1/60 s physics steps per action.
-Each episode is a fresh random scene from :func:`~lfdc.runtime.scene.generate_scene`, as
+Each episode is a fresh random scene from :func:`~lfdc.sim.scene.generate_scene`, as
 long as the runtime's trial of that task, and is recorded at the control rate so the shared
-success checks (:mod:`lfdc.runtime.success`) judge it exactly as they judge the runtime.
+success checks (:mod:`lfdc.sim.success`) judge it exactly as they judge the runtime.
 
 Observation (float32, metres, radians, seconds): per robot, the target (intruder or leader)
 relative to the robot in the robot's own frame (ahead, left), cos and sin of its heading,
@@ -24,17 +24,18 @@ import numpy as np
 
 from lfdc.errors import LfdcError
 from lfdc.runtime.baseline.rewards import RewardTerms, RewardWeights, line_reward, ring_reward
-from lfdc.runtime.scene import Scene, generate_scene
-from lfdc.runtime.success import Rollout, Verdict, judge, path_slots
-from lfdc.runtime.world import World
+from lfdc.sim.families import FAMILIES, intruder_attack, leader_follower
+from lfdc.sim.generate import generate_scene
+from lfdc.sim.scene import Scene
+from lfdc.sim.success import Rollout, Verdict, path_slots
+from lfdc.sim.world import World
 
 BehaviourFamily = Literal["intruder_attack", "leader_follower"]
 BEHAVIOUR_FAMILIES: tuple[str, ...] = get_args(BehaviourFamily)
-TARGET_KIND = {"intruder_attack": "intruder", "leader_follower": "leader"}
 
 # The behaviour tasks' goals, as in examples/intruder_attack.yaml and leader_follower.yaml.
-RING_RADIUS_M = 0.12
-LINE_SPACING_M = 0.08
+RING_RADIUS_M = intruder_attack.RING_RADIUS_M
+LINE_SPACING_M = leader_follower.FOLLOW_SPACING_M
 CONTROL_HZ = 10
 SUBSTEPS = 6  # 60 Hz physics / 10 Hz control
 CONTROL_DT_S = SUBSTEPS / 60.0
@@ -76,7 +77,7 @@ class ScaledObservation(gym.ObservationWrapper[np.ndarray, np.ndarray, np.ndarra
 def check_family(family: str) -> BehaviourFamily:
     """``family`` if the baseline covers it, else a user error naming the ones it does."""
     if family not in BEHAVIOUR_FAMILIES:
-        from lfdc.dsl.yamlio import did_you_mean
+        from lfdc.suggest import did_you_mean
 
         raise LfdcError(
             f"the naive-SAC baseline covers the behaviour tasks only, not '{family}'"
@@ -115,7 +116,7 @@ class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
             raise LfdcError(f"the baseline needs 2..10 robots, got {robots}")
         self.robots = robots
         self.weights = weights or RewardWeights()
-        self.target_kind = TARGET_KIND[self.family]
+        self.target_kind = FAMILIES.get(self.family).reference_kind
         n_obs = ROBOT_FEATURES * robots + TARGET_FEATURES
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2 * robots,), np.float32)
@@ -187,9 +188,10 @@ class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def judge(self) -> Verdict:
         """The shared success check on the episode so far (ring radius / line spacing)."""
+        family = FAMILIES.get(self.family)
         if self.family == "intruder_attack":
-            return judge(self.family, self.rollout(), radius_m=RING_RADIUS_M)
-        return judge(self.family, self.rollout(), spacing_m=LINE_SPACING_M)
+            return family.judge(self.rollout(), radius_m=RING_RADIUS_M)
+        return family.judge(self.rollout(), spacing_m=LINE_SPACING_M)
 
     @property
     def max_steps(self) -> int:

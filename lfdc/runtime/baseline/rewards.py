@@ -17,6 +17,8 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from lfdc.sim.success import LINE_TOL_M, RING_RADIUS_TOL_M
+
 
 @dataclass(frozen=True)
 class RewardWeights:
@@ -70,14 +72,14 @@ def ring_reward(
     target_xy: np.ndarray,
     radius_m: float,
     *,
-    tol_m: float = 0.03,
+    tol_m: float = RING_RADIUS_TOL_M,
     contact_fraction: float = 0.0,
     weights: RewardWeights | None = None,
 ) -> RewardTerms:
     """Intruder attack: minus the mean | distance to the intruder - ring radius |.
 
     ``tol_m`` defaults to the success check's radial tolerance, so the bonus is paid exactly
-    where :func:`lfdc.runtime.success.encircled` would accept every robot's radius.
+    where :func:`lfdc.sim.success.encircled` would accept every robot's radius.
     """
     p = np.asarray(robot_xy, dtype=float).reshape(-1, 2)
     c = np.asarray(target_xy, dtype=float).reshape(2)
@@ -107,7 +109,7 @@ def line_reward(
     robot_xy: np.ndarray,
     slots_xy: np.ndarray,
     *,
-    tol_m: float = 0.04,
+    tol_m: float = LINE_TOL_M,
     contact_fraction: float = 0.0,
     weights: RewardWeights | None = None,
 ) -> RewardTerms:

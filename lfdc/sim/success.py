@@ -14,12 +14,22 @@ colour.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
+
+from lfdc.angles import wrap_angle
+
+# The checks' default tolerances, shared with whatever must agree with them (the
+# demonstrators' own success, the baseline's rewards).
+RING_RADIUS_TOL_M = 0.03  # a robot's distance from the ring
+RING_GAP_TOL_RAD = 0.35  # an angular gap's difference from 2 pi / N
+LINE_TOL_M = 0.04  # a follower's distance from its slot
+LINE_HOLD_S = 3.0  # how long the line must hold at the end
+OBJECT_AT_TOL_M = 0.05  # the paper's "within 5 cm of its goal"
+TURN_TOL_RAD = math.radians(2)  # the paper's "+/- 2 degrees"
 
 
 @dataclass(frozen=True)
@@ -29,10 +39,6 @@ class Verdict:
     success: bool
     reason: str
     metrics: dict[str, float] = field(default_factory=dict)
-
-
-def _wrap(a: np.ndarray | float) -> np.ndarray | float:
-    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
 
 
 def _inside_hull(points: np.ndarray, q: np.ndarray) -> bool:
@@ -55,8 +61,8 @@ def encircled(
     target_xy: np.ndarray,
     radius_m: float,
     *,
-    radius_tol_m: float = 0.03,
-    gap_tol_rad: float = 0.35,
+    radius_tol_m: float = RING_RADIUS_TOL_M,
+    gap_tol_rad: float = RING_GAP_TOL_RAD,
 ) -> Verdict:
     """Intruder attack: every robot on the ring, angular gaps even, the target inside.
 
@@ -132,8 +138,8 @@ def line_held(
     leader_pose_hist: np.ndarray,
     spacing_m: float,
     *,
-    tol_m: float = 0.04,
-    hold_s: float = 3.0,
+    tol_m: float = LINE_TOL_M,
+    hold_s: float = LINE_HOLD_S,
     dt_s: float,
 ) -> Verdict:
     """Leader follower: each robot within ``tol_m`` of its slot for the last ``hold_s``.
@@ -156,6 +162,8 @@ def line_held(
         )
     slots_end = path_slots(leader[:-1, :2], leader[-1], n, spacing_m)
     cost = np.linalg.norm(robots[-1][:, None, :] - slots_end[None, :, :], axis=2)
+    from scipy.optimize import linear_sum_assignment  # scipy's import is slow: only here
+
     rows, cols = linear_sum_assignment(cost)
     slot_of = np.empty(n, dtype=int)
     slot_of[rows] = cols
@@ -176,7 +184,9 @@ def line_held(
     return Verdict(True, f"{n} robots held the line for {hold_s:.1f} s", metrics)
 
 
-def object_at(object_xy: np.ndarray, goal_xy: np.ndarray, *, tol_m: float = 0.05) -> Verdict:
+def object_at(
+    object_xy: np.ndarray, goal_xy: np.ndarray, *, tol_m: float = OBJECT_AT_TOL_M
+) -> Verdict:
     """Object transport: the object's centre within ``tol_m`` of the goal."""
     d = float(np.linalg.norm(np.asarray(object_xy, float)[:2] - np.asarray(goal_xy, float)[:2]))
     metrics = {"distance_m": d}
@@ -192,13 +202,13 @@ def object_turned(
     theta_end: float,
     *,
     target_rad: float = math.pi,
-    tol_rad: float = math.radians(2),
+    tol_rad: float = TURN_TOL_RAD,
 ) -> Verdict:
     """Object rotate: the object turned by ``target_rad`` (either way for a half turn)."""
-    turned = float(_wrap(theta_end - theta_start))
-    err = abs(float(_wrap(turned - target_rad)))
-    if math.isclose(abs(float(_wrap(target_rad))), math.pi):
-        err = min(err, abs(float(_wrap(turned + target_rad))))
+    turned = float(wrap_angle(theta_end - theta_start))
+    err = abs(float(wrap_angle(turned - target_rad)))
+    if math.isclose(abs(float(wrap_angle(target_rad))), math.pi):
+        err = min(err, abs(float(wrap_angle(turned + target_rad))))
     metrics = {"turned_rad": turned, "error_rad": err}
     if err > tol_rad:
         return Verdict(
@@ -255,59 +265,18 @@ class Rollout:
     zones: tuple[tuple[str, tuple[float, float], tuple[float, float]], ...] = ()
 
 
-def _object_index(rollout: Rollout, kind: str) -> int:
+def object_index(rollout: Rollout, kind: str) -> int:
+    """The column of the first object of ``kind`` in the rollout."""
     for j, k in enumerate(rollout.object_kinds):
         if k == kind:
             return j
     raise ValueError(f"the rollout has no object of kind '{kind}'")
 
 
-def judge(family: str, rollout: Rollout, **params: Any) -> Verdict:
-    """Judge a recorded rollout of task ``family`` with the paper's criteria.
-
-    ``params`` are the task's numbers: ``radius_m`` (ring), ``spacing_m`` (line),
-    ``robot_rows`` (which robot rows the check covers; default all), ``goal_xy``
-    (transport), ``target_rad`` (rotate), plus the tolerances of the checks above.
-    """
+def judged_robot_poses(rollout: Rollout, params: Mapping[str, Any]) -> np.ndarray:
+    """(T, N, 3) poses of the robots a check covers: ``params["robot_rows"]``, else all."""
     rows = params.get("robot_rows")
-    poses = rollout.robot_poses if rows is None else rollout.robot_poses[:, list(rows)]
-    if len(rollout.robot_poses) == 0:
-        return Verdict(False, "nothing was recorded")
-    if family == "intruder_attack":
-        j = _object_index(rollout, "intruder")
-        return encircled(
-            poses[-1, :, :2],
-            rollout.object_poses[-1, j, :2],
-            float(params.get("radius_m", 0.12)),
-            radius_tol_m=float(params.get("radius_tol_m", 0.03)),
-            gap_tol_rad=float(params.get("gap_tol_rad", 0.35)),
-        )
-    if family == "leader_follower":
-        j = _object_index(rollout, "leader")
-        return line_held(
-            poses[:, :, :2],
-            rollout.object_poses[:, j],
-            float(params.get("spacing_m", 0.08)),
-            tol_m=float(params.get("tol_m", 0.04)),
-            hold_s=float(params.get("hold_s", 3.0)),
-            dt_s=rollout.dt_s,
-        )
-    if family == "object_transport":
-        return object_at(
-            rollout.object_poses[-1, 0, :2],
-            np.asarray(params.get("goal_xy", rollout.zones[0][1] if rollout.zones else (0, 0))),
-            tol_m=float(params.get("tol_m", 0.05)),
-        )
-    if family == "object_rotate":
-        return object_turned(
-            float(rollout.object_poses[0, 0, 2]),
-            float(rollout.object_poses[-1, 0, 2]),
-            target_rad=float(params.get("target_rad", math.pi)),
-            tol_rad=float(params.get("tol_rad", math.radians(2))),
-        )
-    if family == "colour_sorting":
-        return all_sorted(rollout.object_poses[-1, :, :2], rollout.object_colours, rollout.zones)
-    raise ValueError(f"unknown task family '{family}'")
+    return rollout.robot_poses if rows is None else rollout.robot_poses[:, list(rows)]
 
 
 __all__ = [
@@ -315,9 +284,10 @@ __all__ = [
     "Verdict",
     "all_sorted",
     "encircled",
-    "judge",
+    "judged_robot_poses",
     "line_held",
     "object_at",
+    "object_index",
     "object_turned",
     "path_slots",
 ]

@@ -11,14 +11,17 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lfdc.angles import wrap_angle
 from lfdc.geometry import convex_polygon_gap
-from lfdc.runtime.demonstrators.teleop import Teleop, detour, support, unit
-from lfdc.runtime.scene import ObjectSpec, Scene, object_outline
-from lfdc.runtime.world import World
+from lfdc.sim.demonstrators.teleop import Teleop, detour, support, unit
+from lfdc.sim.scene import ObjectSpec, Scene, object_outline
+
+if TYPE_CHECKING:
+    from lfdc.sim.world import World
 
 CONTROL_EVERY = 3  # physics steps per control tick (20 Hz)
 Tick = tuple[tuple[float, float], str | None, str | None]  # wheels, skill, target
@@ -164,8 +167,8 @@ class Demonstrator:
                 break
             aim = self.around_obstacles(p, g, avoid, robot=i if avoid_robots else None)
             # Still pressing on, but what a viewer sees is a robot that has stopped.
-            label = (None, None) if stuck else ("approach", target)
-            yield self.teleop.goto(i, p, aim, speed, tol_m=0.0), *label
+            skill, about = (None, None) if stuck else ("approach", target)
+            yield self.teleop.goto(i, p, aim, speed, tol_m=0.0), skill, about
         if face is not None:
             for _ in range(round(3.0 / self.tick_s)):
                 p = self.pose(i)

@@ -10,16 +10,17 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from lfdc.runtime.camera import project
-from lfdc.runtime.demonstrators import record_demo, run_demo
-from lfdc.runtime.groundtruth import DemoGroundTruth, truth_path_for
-from lfdc.runtime.scene import TASK_FAMILIES, generate_scene
+from lfdc.sim.camera import project
+from lfdc.sim.demonstrators.record import record_demo, run_demo
+from lfdc.sim.families import FAMILIES
+from lfdc.sim.generate import generate_scene
+from lfdc.sim.groundtruth import DemoGroundTruth, truth_path_for
 
 SEEDS = (0, 2, 3, 4)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-@pytest.mark.parametrize("task", TASK_FAMILIES)
+@pytest.mark.parametrize("task", FAMILIES.names())
 def test_demonstration_succeeds(task: str, seed: int) -> None:
     run = run_demo(generate_scene(task, seed), seed)
     assert run.success, f"{task} seed {seed} failed after {run.world.time_s:.1f} s"
@@ -28,7 +29,7 @@ def test_demonstration_succeeds(task: str, seed: int) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", TASK_FAMILIES)
+@pytest.mark.parametrize("task", FAMILIES.names())
 def test_success_rate(task: str) -> None:
     ok = sum(run_demo(generate_scene(task, seed), seed).success for seed in range(16))
     assert ok >= 14, f"{task}: {ok}/16"
@@ -117,7 +118,7 @@ def test_cli_list_and_record_count(tmp_path: Path) -> None:
 
     runner = CliRunner()
     res = runner.invoke(app, ["demo", "list"])
-    assert res.exit_code == 0 and res.stdout.split() == list(TASK_FAMILIES)
+    assert res.exit_code == 0 and res.stdout.split() == list(FAMILIES.names())
     res = runner.invoke(
         app,
         [
@@ -169,8 +170,8 @@ def test_cli_sim_view(tmp_path: Path) -> None:
 
 
 def test_standing_still_is_idle_whatever_the_operator_meant() -> None:
-    from lfdc.runtime.demonstrators.record import idle_when_still
-    from lfdc.runtime.groundtruth import SkillInterval
+    from lfdc.sim.demonstrators.record import idle_when_still
+    from lfdc.sim.groundtruth import SkillInterval
 
     fps, n = 30.0, 150
     x = np.zeros(n)
@@ -192,8 +193,8 @@ def test_standing_still_is_idle_whatever_the_operator_meant() -> None:
 
 
 def test_creeping_against_a_turning_box_is_pushing_it() -> None:
-    from lfdc.runtime.demonstrators.record import idle_when_still
-    from lfdc.runtime.groundtruth import SkillInterval
+    from lfdc.sim.demonstrators.record import idle_when_still
+    from lfdc.sim.groundtruth import SkillInterval
 
     fps, n = 30.0, 300
     t = np.arange(n) / fps
@@ -217,7 +218,7 @@ def test_transport_labels_only_a_robot_touching_the_box() -> None:
     """Seed 7000 pushes its box at a slant: the robot beside the box's back corner is as
     far behind as the corner but centimetres from the box, closing in, not pushing."""
     from lfdc.geometry import convex_polygon_gap
-    from lfdc.runtime.scene import object_outline
+    from lfdc.sim.scene import object_outline
 
     run = run_demo(generate_scene("object_transport", 7000), 7000)
     truth = run.recorder.finish("object_transport", 7000, 30.0, np.eye(3), run.success)

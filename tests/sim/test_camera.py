@@ -8,9 +8,10 @@ import cv2
 import numpy as np
 import pytest
 
-from lfdc.runtime.camera import OverheadCamera, project
-from lfdc.runtime.scene import CORNER_MARKER_IDS, generate_scene
-from lfdc.runtime.world import World
+from lfdc.sim.camera import OverheadCamera, project
+from lfdc.sim.generate import generate_scene
+from lfdc.sim.scene import CORNER_MARKER_IDS
+from lfdc.sim.world import World
 
 
 def detector() -> cv2.aruco.ArucoDetector:
@@ -111,7 +112,7 @@ def test_hand_occluder_is_seeded_covers_the_scene_and_keeps_the_fast_path(
 ) -> None:
     from dataclasses import replace
 
-    from lfdc.runtime.scene import EffectsSpec
+    from lfdc.sim.scene import EffectsSpec
 
     world, plain = setup
     spec = world.scene.camera.model_copy(update={"effects": EffectsSpec.strong(5, hand=True)})

@@ -1,4 +1,4 @@
-"""The overhead camera: renders a :class:`~lfdc.runtime.world.WorldState` to a BGR frame.
+"""The overhead camera: renders a :class:`~lfdc.sim.world.WorldState` to a BGR frame.
 
 Geometry is exact on purpose, because the vision stage is measured against it: every shape
 is projected through the true table->pixel homography (a top view plus an optional slight
@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from lfdc.raster import fill_polygon
-from lfdc.runtime.scene import (
+from lfdc.sim.scene import (
     CORNER_MARKER_IDS,
     CORNER_MARKER_INSET_M,
     CORNER_MARKER_SIDE_M,
@@ -27,7 +27,7 @@ from lfdc.runtime.scene import (
     ZoneSpec,
     object_outline,
 )
-from lfdc.runtime.world import WorldState
+from lfdc.sim.world import WorldState
 
 FLOOR_BGR = (45, 45, 45)
 WALL_BGR = (60, 80, 105)

@@ -28,17 +28,8 @@ from lfdc.dsl.yamlio import (
 )
 from lfdc.errors import SceneFileError
 from lfdc.files import atomic_write_text
+from lfdc.robot import RobotModel
 
-TaskFamily = Literal[
-    "intruder_attack", "leader_follower", "object_transport", "object_rotate", "colour_sorting"
-]
-TASK_FAMILIES: tuple[str, ...] = (
-    "intruder_attack",
-    "leader_follower",
-    "object_transport",
-    "object_rotate",
-    "colour_sorting",
-)
 ArucoDictName = Literal[
     "DICT_4X4_50",
     "DICT_4X4_100",
@@ -55,6 +46,8 @@ Point = tuple[float, float]
 
 # Largest robot id a marker may carry; 46..49 are the table corner markers.
 MAX_ROBOT_ID = 39
+# Most robots one scene holds: the table's room and the control loop's rate (bench_world).
+MAX_ROBOTS = 10
 CORNER_MARKER_IDS: dict[str, int] = {
     "lower_left": 46,
     "lower_right": 47,
@@ -118,21 +111,6 @@ class CameraSpec(StrictModel):
     effects: EffectsSpec = EffectsSpec()
 
 
-class RobotParams(StrictModel):
-    """A Hamster-like differential-drive robot (defaults from the paper's platform)."""
-
-    size_m: PosFloat = 0.04
-    wheel_base_m: PosFloat = 0.03
-    max_wheel_speed_mps: PosFloat = 0.15
-    max_wheel_accel_mps2: PosFloat = 1.0
-    mass_kg: PosFloat = 0.1
-    # Largest traction force (N) and torque (N m) the wheels can put on the ground.
-    drive_force_n: PosFloat = 1.2
-    drive_torque_nm: PosFloat = 0.02
-    proximity_range_m: PosFloat = 0.10
-    marker_side_m: PosFloat = 0.030
-
-
 class RobotSpec(StrictModel):
     """One robot's id (= its ArUco marker id) and start pose."""
 
@@ -140,7 +118,7 @@ class RobotSpec(StrictModel):
     x: float
     y: float
     theta: float = 0.0
-    params: RobotParams | None = None
+    params: RobotModel | None = None
 
 
 class CirclePath(StrictModel):
@@ -238,16 +216,16 @@ class Scene(StrictModel):
     """Everything the simulator and the camera need to build one table top."""
 
     version: Literal[1] = 1
-    task: TaskFamily | None = None
+    task: str | None = None  # a task family's name (lfdc.sim.families)
     seed: int = 0
     table: TableSpec = TableSpec()
     camera: CameraSpec = CameraSpec()
-    robot_defaults: RobotParams = RobotParams()
+    robot_defaults: RobotModel = RobotModel()
     robots: list[RobotSpec] = Field(default_factory=list)
     objects: list[ObjectSpec] = Field(default_factory=list)
     zones: list[ZoneSpec] = Field(default_factory=list)
 
-    def robot_params(self, robot: RobotSpec) -> RobotParams:
+    def robot_params(self, robot: RobotSpec) -> RobotModel:
         """The robot's own parameters, or the scene's defaults."""
         return robot.params or self.robot_defaults
 
@@ -293,6 +271,18 @@ def _overlap(a: list[Point], b: list[Point], tol: float = 1e-4) -> bool:
 def semantic_problems(scene: Scene) -> list[tuple[tuple[int | str, ...], str]]:
     """What pydantic cannot see: duplicate ids, bodies off the table or inside each other."""
     problems: list[tuple[tuple[int | str, ...], str]] = []
+    if scene.task is not None:
+        from lfdc.sim.families import FAMILIES
+
+        if scene.task not in FAMILIES:
+            names = FAMILIES.names()
+            problems.append(
+                (
+                    ("task",),
+                    f"unknown task family '{scene.task}'{did_you_mean(scene.task, names)}; "
+                    f"one of {', '.join(names)}",
+                )
+            )
     w, h = scene.table.width_m, scene.table.height_m
     bodies: list[tuple[tuple[int | str, ...], str, list[Point]]] = []
     seen_robot: set[int] = set()
@@ -379,10 +369,3 @@ def save_scene(scene: Scene, path: str | os.PathLike[str]) -> Path:
     check_scene(scene, None, str(path))
     atomic_write_text(path, scene_to_yaml(scene))
     return Path(path)
-
-
-def generate_scene(task: str, seed: int, robots: int | None = None) -> Scene:
-    """A random scene of one task family; the same (task, seed, robots) gives the same scene."""
-    from lfdc.runtime.scene_generate import generate
-
-    return generate(task, seed, robots)

@@ -19,7 +19,8 @@ import numpy as np
 import pymunk
 
 from lfdc.angles import wrap_angle
-from lfdc.runtime.scene import LeaderPath, ObjectSpec, RobotParams, Scene, ZoneSpec
+from lfdc.robot import RobotModel
+from lfdc.sim.scene import LeaderPath, ObjectSpec, Scene, ZoneSpec
 
 GRAVITY_MPS2 = 9.81
 PHYSICS_DT_S = 1.0 / 60.0
@@ -108,7 +109,7 @@ class World:
 
         self.robot_ids = [r.id for r in scene.robots]
         params = [scene.robot_params(r) for r in scene.robots]
-        self._params: list[RobotParams] = params
+        self._params: list[RobotModel] = params
         self._bodies: list[pymunk.Body] = []
         self._controls: list[pymunk.Body] = []
         for spec, p in zip(scene.robots, params, strict=True):

@@ -9,20 +9,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lfdc.errors import LfdcError, SceneFileError
-from lfdc.runtime.scene import (
-    TASK_FAMILIES,
-    ObjectSpec,
-    Scene,
-    generate_scene,
-    load_scene,
-    save_scene,
-    semantic_problems,
-)
+from lfdc.sim.families import FAMILIES
+from lfdc.sim.generate import generate_scene
+from lfdc.sim.scene import ObjectSpec, Scene, load_scene, save_scene, semantic_problems
 
 DATA = Path(__file__).parent / "data"
 
 
-@pytest.mark.parametrize("task", TASK_FAMILIES)
+@pytest.mark.parametrize("task", FAMILIES.names())
 def test_generate_is_deterministic_and_valid(task: str) -> None:
     a = generate_scene(task, 7)
     b = generate_scene(task, 7)
@@ -32,7 +26,7 @@ def test_generate_is_deterministic_and_valid(task: str) -> None:
     assert generate_scene(task, 8) != a
 
 
-@pytest.mark.parametrize("task", TASK_FAMILIES)
+@pytest.mark.parametrize("task", FAMILIES.names())
 @pytest.mark.parametrize("seed", range(6))
 def test_generated_scenes_have_no_problems(task: str, seed: int) -> None:
     assert semantic_problems(generate_scene(task, seed)) == []
@@ -109,7 +103,7 @@ def test_cli_rejects_bad_scene_and_writes_nothing(tmp_path: Path) -> None:
 @settings(max_examples=25, deadline=None)
 @given(
     seed=st.integers(0, 10_000),
-    task=st.sampled_from(TASK_FAMILIES),
+    task=st.sampled_from(FAMILIES.names()),
     dx=st.floats(-0.05, 0.05),
 )
 def test_yaml_round_trip_property(

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from lfdc.angles import wrap_angle
-from lfdc.runtime.scene import object_outline
+from lfdc.sim.scene import object_outline
 
 Vec = np.ndarray
 

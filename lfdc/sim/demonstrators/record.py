@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from lfdc.errors import LfdcError, VideoError
-from lfdc.runtime.demonstrators.base import CONTROL_EVERY, Demonstrator
-from lfdc.runtime.demonstrators.tasks import DEMONSTRATORS
-from lfdc.runtime.groundtruth import (
+from lfdc.series import true_runs
+from lfdc.sim.demonstrators.base import CONTROL_EVERY, Demonstrator
+from lfdc.sim.generate import generate_scene
+from lfdc.sim.groundtruth import (
     ContactEvent,
     DemoGroundTruth,
     ObjectTrack,
@@ -29,9 +30,8 @@ from lfdc.runtime.groundtruth import (
     contact_kind,
     truth_path_for,
 )
-from lfdc.runtime.scene import EffectsSpec, Scene, generate_scene
-from lfdc.runtime.world import World, WorldState
-from lfdc.series import true_runs
+from lfdc.sim.scene import EffectsSpec, Scene
+from lfdc.sim.world import World, WorldState
 
 
 class TruthRecorder:
@@ -244,8 +244,11 @@ def run_demo(
     """Drive the scene's task with its teleoperator until done; call ``on_frame`` per frame."""
     if scene.task is None:
         raise LfdcError("the scene has no 'task' to demonstrate")
+    from lfdc.sim.families import FAMILIES
+
+    family = FAMILIES.get(scene.task)
     world = World(scene)
-    demo = DEMONSTRATORS[scene.task](scene, world, np.random.default_rng([seed, 101]))
+    demo = family.demonstrator(scene, world, np.random.default_rng([seed, 101]))
     recorder = TruthRecorder(scene)
     frame_every = 60.0 / scene.camera.fps
     next_frame = 0.0
@@ -277,7 +280,7 @@ def record_demo(
     """Record ``task`` as an mp4 (fourcc mp4v) plus ``<video>.truth.json``; return the video path."""
     import cv2
 
-    from lfdc.runtime.camera import OverheadCamera
+    from lfdc.sim.camera import OverheadCamera
 
     if scene is None:
         scene = generate_scene(task, seed, robots)

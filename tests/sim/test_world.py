@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from lfdc.angles import wrap_angle
-from lfdc.runtime.scene import CirclePath, LeaderPath, ObjectSpec, RobotSpec, Scene, generate_scene
-from lfdc.runtime.world import World
+from lfdc.sim.generate import generate_scene
+from lfdc.sim.scene import CirclePath, LeaderPath, ObjectSpec, RobotSpec, Scene
+from lfdc.sim.world import World
 
 
 def _scene(robots: list[RobotSpec], objects: list[ObjectSpec] | None = None) -> Scene:

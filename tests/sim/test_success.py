@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from lfdc.runtime.success import (
+from lfdc.sim.families import FAMILIES, UnknownFamilyError
+from lfdc.sim.success import (
     Rollout,
     Verdict,
     all_sorted,
     encircled,
-    judge,
     line_held,
     object_at,
     object_turned,
@@ -120,7 +120,7 @@ def test_judge_intruder_uses_the_intruder() -> None:
         object_poses=np.array([[[0.4, 0.3, 0.0]]]),
         object_kinds=("intruder",),
     )
-    assert judge("intruder_attack", rollout, radius_m=0.12).success
-    assert not judge("intruder_attack", rollout, radius_m=0.2).success
-    with pytest.raises(ValueError, match="unknown task family"):
-        judge("juggling", rollout)
+    assert FAMILIES.get("intruder_attack").judge(rollout, radius_m=0.12).success
+    assert not FAMILIES.get("intruder_attack").judge(rollout, radius_m=0.2).success
+    with pytest.raises(UnknownFamilyError, match="unknown task family 'juggling'"):
+        FAMILIES.get("juggling")

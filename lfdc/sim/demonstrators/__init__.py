@@ -1,0 +1,2 @@
+"""Scripted teleoperators and the recorder of their videos (each family's script lives with
+its family, :mod:`lfdc.sim.families`)."""

@@ -1,0 +1,114 @@
+"""The task-family registry: one record per family of randomised scenes.
+
+A family (intruder attack, leader follower, ...) is everything the simulator knows about one
+kind of task: how to draw a random scene of it, who demonstrates it, how a trial of it is
+judged and with which of the task file's numbers. Adding a family is one module with one
+:class:`TaskFamily` record, registered here; nothing else in lfdc lists families. Like
+Gymnasium's registry, but an object, so a test can register a family of its own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from lfdc.errors import LfdcError
+from lfdc.suggest import did_you_mean
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from lfdc.sim.demonstrators.base import Demonstrator
+    from lfdc.sim.generate import Placer
+    from lfdc.sim.scene import ObjectSpec, RobotSpec, ZoneSpec
+    from lfdc.sim.success import Rollout, Verdict
+
+SceneParts = tuple["list[RobotSpec]", "list[ObjectSpec]", "list[ZoneSpec]"]
+Generator = Callable[
+    ["np.random.Generator", "Placer", int, int], SceneParts
+]  # rng, placer, robots, seed
+Check = Callable[["Rollout", Mapping[str, Any]], "Verdict"]
+
+
+class UnknownFamilyError(LfdcError, KeyError):
+    """A task family name that no record carries."""
+
+    def __str__(self) -> str:  # KeyError quotes its message; this is a sentence
+        return str(self.args[0])
+
+
+@dataclass(frozen=True)
+class TaskFamily:
+    """One family of tasks: its scenes, its demonstrator and its success check.
+
+    ``seed_index`` is mixed into the scene generator's seed, so a family's scenes never
+    change when others are added: give each family its own and never reuse one.
+    ``check_params`` names the task-file numbers the check reads, per goal type
+    (``{"formation_ring": {"radius_m": "radius_m"}}``: the check's ``radius_m`` is the ring
+    goal's ``radius_m``); the robots of those segments are the ones judged.
+    ``reference_kind`` is the kind of object the task is about (the baseline observes it).
+    """
+
+    name: str
+    seed_index: int
+    generate: Generator
+    demonstrator: type[Demonstrator]
+    check: Check
+    default_robots: int
+    max_robots: int = 10
+    check_params: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
+    reference_kind: str | None = None
+    description: str = ""
+
+    def judge(self, rollout: Rollout, **params: Any) -> Verdict:
+        """Judge a recorded rollout of this family (see :mod:`lfdc.sim.success`)."""
+        from lfdc.sim.success import Verdict
+
+        if len(rollout.robot_poses) == 0:
+            return Verdict(False, "nothing was recorded")
+        return self.check(rollout, params)
+
+
+class FamilyRegistry:
+    """Task families by name, in registration order."""
+
+    def __init__(self, families: tuple[TaskFamily, ...] = ()) -> None:
+        self._families: dict[str, TaskFamily] = {}
+        for family in families:
+            self.register(family)
+
+    def register(self, family: TaskFamily) -> None:
+        if family.name in self._families:
+            raise ValueError(f"task family '{family.name}' is already registered")
+        taken = {f.seed_index: f.name for f in self._families.values()}
+        if family.seed_index in taken:
+            raise ValueError(
+                f"task family '{family.name}': seed_index {family.seed_index} is "
+                f"'{taken[family.seed_index]}'s; each family needs its own"
+            )
+        self._families[family.name] = family
+
+    def unregister(self, name: str) -> None:
+        self._families.pop(name, None)
+
+    def get(self, name: str) -> TaskFamily:
+        try:
+            return self._families[name]
+        except KeyError:
+            raise UnknownFamilyError(
+                f"unknown task family '{name}'{did_you_mean(name, self.names())}; "
+                f"one of {', '.join(self.names())}"
+            ) from None
+
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._families)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._families
+
+    def __iter__(self) -> Iterator[TaskFamily]:
+        return iter(self._families.values())
+
+    def __len__(self) -> int:
+        return len(self._families)
