@@ -27,6 +27,14 @@ def _load_checked(task_file: Path) -> TaskGraph:
     return doc.task
 
 
+def _require_skills(task: TaskGraph, task_file: Path) -> None:
+    """Every skill the task runs is in the library: else one line, before any work."""
+    from lfdc.runtime.executor import require_skills
+    from lfdc.skills_lib.registry import default_registry
+
+    require_skills(task, default_registry(), str(task_file))
+
+
 def run(
     task_file: Annotated[Path, typer.Argument(help="task file (.yaml)")],
     scene_file: Annotated[
@@ -54,6 +62,7 @@ def run(
     from lfdc.sim.scene import load_scene
 
     task = _load_checked(task_file)
+    _require_skills(task, task_file)
     if scene_file is not None:
         if robots is not None:
             raise LfdcError("--robots applies to random scenes; edit the scene file instead")
@@ -119,6 +128,7 @@ def eval_(
     from lfdc.runtime.evaluate import evaluate
 
     task = _load_checked(task_file)
+    _require_skills(task, task_file)
     console = Console()
     with Progress(console=Console(stderr=True), transient=True) as bar:
         job = bar.add_task(f"{task.task}: trials", total=trials)

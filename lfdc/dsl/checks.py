@@ -46,7 +46,8 @@ _GOAL_FIELD_KINDS: dict[str, frozenset[str]] = {
 def check_task(task: TaskGraph, registry: SkillRegistry) -> list[Problem]:
     """Every semantic problem of ``task``, in file order."""
     problems: list[Problem] = []
-    for check in (_family, _duplicate_ids, _references, _keypoint_order, _skills, _graph):
+    checks = (_family, _duplicate_ids, _references, _keypoint_order, _skills, _capabilities, _graph)
+    for check in checks:
         problems.extend(check(task, registry))
     return problems
 
@@ -58,6 +59,19 @@ def _family(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
 
     if task.family not in FAMILIES:
         yield Problem(("family",), _unknown("task family", task.family, FAMILIES.names()))
+
+
+def _capabilities(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
+    """A segment whose goal the runtime cannot execute yet: `lfdc run` would refuse it."""
+    from lfdc.runtime.capabilities import EXECUTABLE_GOAL_TYPES
+
+    for i, seg in enumerate(task.segments):
+        if seg.goal.type not in EXECUTABLE_GOAL_TYPES:
+            yield Problem(
+                ("segments", i, "goal"),
+                f"the runtime cannot execute '{seg.goal.type}' goals yet "
+                f"(it executes: {', '.join(sorted(EXECUTABLE_GOAL_TYPES))})",
+            )
 
 
 def _duplicate_ids(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:

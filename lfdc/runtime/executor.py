@@ -29,10 +29,12 @@ import numpy as np
 from lfdc.dsl.checks import order_graph
 from lfdc.dsl.goals import goal_references
 from lfdc.dsl.graph import Keypoint, Segment, TaskGraph
-from lfdc.errors import LfdcError
+from lfdc.errors import LfdcError, UnknownSkillError
 from lfdc.runtime.avoidance import give_way
 from lfdc.runtime.binding import Binding, bind
-from lfdc.runtime.goals import WorldView, make_resolver
+from lfdc.runtime.contact_goals import zone_centres
+from lfdc.runtime.goals import WorldView
+from lfdc.runtime.resolvers import make_resolver
 from lfdc.runtime.segments import (
     ExecutionResult,
     ExecutorConfig,
@@ -42,11 +44,32 @@ from lfdc.runtime.segments import (
     SegmentState,
 )
 from lfdc.runtime.sensing import ObjectTracker
+from lfdc.runtime.skill_runner import SkillRunner
 from lfdc.sim.success import Rollout
 from lfdc.sim.world import World
 from lfdc.skills_lib.base import Observation, Status
 from lfdc.skills_lib.drive import DriveLimits
 from lfdc.skills_lib.registry import SkillRegistry, default_registry
+
+
+class UnlearnedSkillError(UnknownSkillError):
+    """A skill the task lists under ``learn:`` is not in the library yet."""
+
+
+def require_skills(task: TaskGraph, registry: SkillRegistry, task_file: str = "TASK.yaml") -> None:
+    """Refuse, before tick 0, a task whose skills are not all in ``registry``: one line naming
+    the first missing skill and, for a skill to learn, the command that learns it."""
+    to_learn = {spec.skill for spec in task.learn}
+    for seg in task.segments:
+        if seg.skill in registry:
+            continue
+        if seg.skill in to_learn:
+            name = seg.skill.split("@", 1)[0]
+            raise UnlearnedSkillError(
+                f"skill '{seg.skill}' (segment '{seg.id}') is not learned yet: run "
+                f"'lfdc learn {task_file} --demos DIR --skill {name}'"
+            )
+        registry.get(seg.skill)  # raises UnknownSkillError with a did-you-mean
 
 
 class Executor:
@@ -68,12 +91,10 @@ class Executor:
         self.config = config or ExecutorConfig()
         self.binding = binding or bind(task, world.scene)
         self.registry = registry or default_registry()
+        require_skills(task, self.registry)
         self.on_tick = on_tick
         self.on_step = on_step
-        p = world.scene.robot_defaults
-        self.limits = DriveLimits(
-            wheel_base_m=p.wheel_base_m, max_wheel_speed_mps=p.max_wheel_speed_mps
-        )
+        self.limits = DriveLimits.of(world.scene.robot_defaults)
         self.keypoints: dict[str, Keypoint] = {k.id: k for k in task.keypoints}
         self.runs = {
             s.id: SegmentRun(s, self.binding.robots_of(s.roles), holds_until_end=self._holds(s))
@@ -92,6 +113,7 @@ class Executor:
                 for sid in group:
                     self.sync[sid] = group
         self.objects = {o.id: o for o in world.scene.objects}
+        self.zone_centres = zone_centres({z.id: z for z in world.scene.zones})
         self.table_size = (world.scene.table.width_m, world.scene.table.height_m)
         self.robot_index = {r: i for i, r in enumerate(world.robot_ids)}
         self.tracker = ObjectTracker(
@@ -122,7 +144,9 @@ class Executor:
         robots = {r: rp[i] for i, r in enumerate(w.robot_ids)}
         objects = {oid: op[oid] for oid in w.object_ids if visible[oid]}
         trails = self.tracker.trails()
-        view = WorldView(now, robots, objects, self.objects, self.table_size, trails)
+        view = WorldView(
+            now, robots, objects, self.objects, self.table_size, trails, self.zone_centres
+        )
         vel = w.robot_velocities()
         prox = w.proximity()
         obs = Observation(
@@ -163,16 +187,16 @@ class Executor:
         run.attempt_started_s = view.time_s
         run.held_since_s = None
         run.reached_s = None
-        run.resolver = make_resolver(seg, run.robots, self.binding)
+        run.resolver = make_resolver(seg, run.robots, self.binding, run.memory)
         targets = run.resolver.resolve(view)
-        if run.skill is None:
-            run.skill = self.registry.make(seg.skill, limits=self.limits)
-        run.skill.initialise(run.robots, targets)
+        if run.runner is None:
+            run.runner = SkillRunner(self.registry.make(seg.skill, limits=self.limits), seg.id)
+        run.runner.start(run.robots, targets)
         run.state = SegmentState.RUNNING
 
     def _fail(self, run: SegmentRun, reason: str, view: WorldView) -> None:
-        if run.skill is not None:
-            run.skill.terminate(Status.FAILURE)
+        if run.runner is not None:
+            run.runner.stop(Status.FAILURE)
         if run.attempts <= self.config.max_retries:
             try:
                 self._begin_attempt(run, view)  # replan from where the robots are now
@@ -224,15 +248,15 @@ class Executor:
     def _tick_segment(
         self, run: SegmentRun, view: WorldView, obs: Observation
     ) -> dict[int, tuple[float, float]]:
-        assert run.skill is not None and run.resolver is not None
+        assert run.runner is not None and run.resolver is not None
         seg, now = run.segment, view.time_s
         try:
             if run.resolver.moving:
-                run.skill.retarget(run.resolver.resolve(view))
+                run.runner.retarget(run.resolver.resolve(view))
         except LfdcError as exc:
             self._fail(run, f"replanning the moving goal failed: {exc}", view)
             return {}
-        status, commands = run.skill.update(obs)
+        status, commands = run.runner.tick(obs)
         holds = run.resolver.holds(view)
         if holds and run.reached_s is None:
             run.reached_s = now
@@ -244,13 +268,13 @@ class Executor:
                 run.held_since_s = None
                 run.state = SegmentState.RUNNING
         elif status is Status.SUCCESS and holds and self._end_happened(run, view):
-            run.skill.terminate(Status.SUCCESS)
+            run.runner.stop(Status.SUCCESS)
             run.state, run.ended_s = SegmentState.DONE, now
             run.reason = "goal reached"
             return {}
         failure = None
         if status is Status.FAILURE:
-            failure = getattr(run.skill, "failure_reason", None) or f"skill '{seg.skill}' failed"
+            failure = run.runner.failure_reason()
         elif status is Status.SUCCESS and not holds and not run.holds_until_end:
             failure = "the skill reported success but the goal condition does not hold"
         elif now - run.attempt_started_s > seg.timeout_s and not self._within_time(run):
@@ -296,6 +320,30 @@ class Executor:
                 s.timeout_s * (1 + self.config.max_retries) for s in self.task.segments
             )
         wheels = np.zeros((len(self.world.robot_ids), 2))
+        try:
+            success, reason = self._loop(limit, wheels)
+        finally:
+            self._stop_runners()
+        self.world.set_wheel_speeds(np.zeros_like(wheels))
+        result = self._result(success, reason)
+        if not success and raise_on_failure:
+            bad = next((r for r in self.runs.values() if r.state is SegmentState.FAILED), None)
+            sid = bad.segment.id if bad is not None else "?"
+            raise SegmentFailed(sid, bad.reason if bad is not None else reason, result)
+        return result
+
+    def _stop_runners(self) -> None:
+        """The trial is over: every skill still running or holding is terminated (a settled
+        holding segment with SUCCESS, any other with INVALID)."""
+        for run in self.runs.values():
+            if run.runner is not None and run.runner.active:
+                settled = run.state is SegmentState.HOLDING and self._settled(
+                    run, self.world.time_s
+                )
+                run.runner.stop(Status.SUCCESS if settled else Status.INVALID)
+
+    def _loop(self, limit: float, wheels: np.ndarray) -> tuple[bool, str]:
+        """Tick until every segment has ended or settled, one fails, or ``limit`` passes."""
         success, reason = False, ""
         while True:
             view, obs = self._view()
@@ -352,13 +400,7 @@ class Executor:
             self.world.set_wheel_speeds(wheels)
             self._step()
             self.ticks += 1
-        self.world.set_wheel_speeds(np.zeros_like(wheels))
-        result = self._result(success, reason)
-        if not success and raise_on_failure:
-            bad = next((r for r in self.runs.values() if r.state is SegmentState.FAILED), None)
-            sid = bad.segment.id if bad is not None else "?"
-            raise SegmentFailed(sid, bad.reason if bad is not None else reason, result)
-        return result
+        return success, reason
 
     def _update_contacts(self, now: float) -> None:
         current = self.world.contacts()
@@ -407,4 +449,6 @@ __all__ = [
     "SegmentReport",
     "SegmentRun",
     "SegmentState",
+    "UnlearnedSkillError",
+    "require_skills",
 ]

@@ -15,6 +15,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -56,7 +57,8 @@ class WorldView:
     """What resolvers may look at on one control tick (table frame, SI units).
 
     ``object_poses`` holds only objects on the table (an intruder before it appears is
-    absent); ``trails`` the recent track (K,2) of every object that moves by itself.
+    absent); ``trails`` the recent track (K,2) of every object that moves by itself;
+    ``zone_centres`` each scene zone's centre.
     """
 
     time_s: float
@@ -65,17 +67,29 @@ class WorldView:
     objects: Mapping[str, ObjectSpec]
     table_size: tuple[float, float]
     trails: Mapping[str, np.ndarray] = field(default_factory=dict)
+    zone_centres: Mapping[str, np.ndarray] = field(default_factory=dict)
 
 
 class GoalResolver(ABC):
-    """Turns one segment's goal into per-robot targets; one instance per segment run."""
+    """Turns one segment's goal into per-robot targets; one instance per attempt.
+
+    ``memory`` lives as long as the segment, across its retries: what a goal fixes when the
+    segment first starts (the pose a turn is measured from) is kept there.
+    """
 
     moving: bool = False
 
-    def __init__(self, segment: Segment, robots: Sequence[int], binding: Binding) -> None:
+    def __init__(
+        self,
+        segment: Segment,
+        robots: Sequence[int],
+        binding: Binding,
+        memory: dict[str, Any] | None = None,
+    ) -> None:
         self.segment = segment
         self.robots = list(robots)
         self.binding = binding
+        self.memory: dict[str, Any] = {} if memory is None else memory
         self.targets: dict[int, SkillTarget] = {}
 
     def scene_object(self, entity: str) -> str:
@@ -135,8 +149,14 @@ class GoalResolver(ABC):
 class RingResolver(GoalResolver):
     """``formation_ring``: :class:`RingPlanner` slots, approach paths around the objects."""
 
-    def __init__(self, segment: Segment, robots: Sequence[int], binding: Binding) -> None:
-        super().__init__(segment, robots, binding)
+    def __init__(
+        self,
+        segment: Segment,
+        robots: Sequence[int],
+        binding: Binding,
+        memory: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(segment, robots, binding, memory)
         self.goal: FormationRingGoal = segment.goal  # type: ignore[assignment]
         self.planner = RingPlanner(
             len(self.robots), min_separation_m=max(self.goal.min_separation_m, 0.05)
@@ -184,8 +204,14 @@ class LineResolver(GoalResolver):
 
     moving = True
 
-    def __init__(self, segment: Segment, robots: Sequence[int], binding: Binding) -> None:
-        super().__init__(segment, robots, binding)
+    def __init__(
+        self,
+        segment: Segment,
+        robots: Sequence[int],
+        binding: Binding,
+        memory: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(segment, robots, binding, memory)
         self.goal: FormationLineGoal = segment.goal  # type: ignore[assignment]
         self.planner = LinePlanner(len(self.robots))
         self.rank: dict[int, int] | None = None
@@ -227,8 +253,14 @@ class LineResolver(GoalResolver):
 class RelativePoseResolver(GoalResolver):
     """``relative_pose``: an offset in the reference object's frame (same for every robot)."""
 
-    def __init__(self, segment: Segment, robots: Sequence[int], binding: Binding) -> None:
-        super().__init__(segment, robots, binding)
+    def __init__(
+        self,
+        segment: Segment,
+        robots: Sequence[int],
+        binding: Binding,
+        memory: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(segment, robots, binding, memory)
         self.goal: RelativePoseGoal = segment.goal  # type: ignore[assignment]
 
     def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
@@ -259,8 +291,14 @@ class RelativePoseResolver(GoalResolver):
 class ClearanceResolver(GoalResolver):
     """``clearance``: get ``distance_m`` clear of the reference object (detach, retreat)."""
 
-    def __init__(self, segment: Segment, robots: Sequence[int], binding: Binding) -> None:
-        super().__init__(segment, robots, binding)
+    def __init__(
+        self,
+        segment: Segment,
+        robots: Sequence[int],
+        binding: Binding,
+        memory: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(segment, robots, binding, memory)
         self.goal: ClearanceGoal = segment.goal  # type: ignore[assignment]
 
     def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
@@ -315,34 +353,12 @@ def approach_path(
     return np.asarray(goal_xy, dtype=float).reshape(1, 2)
 
 
-RESOLVERS: dict[str, type[GoalResolver]] = {
-    "formation_ring": RingResolver,
-    "formation_line": LineResolver,
-    "relative_pose": RelativePoseResolver,
-    "clearance": ClearanceResolver,
-}
-
-
-def make_resolver(segment: Segment, robots: Sequence[int], binding: Binding) -> GoalResolver:
-    """The resolver for the segment's goal type; :class:`PlanError` for unsupported ones."""
-    cls = RESOLVERS.get(segment.goal.type)
-    if cls is None:
-        raise PlanError(
-            f"segment '{segment.id}': the executor cannot plan '{segment.goal.type}' goals yet "
-            f"(supported: {', '.join(sorted(RESOLVERS))})"
-        )
-    if not robots:
-        raise PlanError(f"segment '{segment.id}': its roles {segment.roles} have no robots")
-    return cls(segment, robots, binding)
-
-
 __all__ = [
-    "RESOLVERS",
     "ClearanceResolver",
     "GoalResolver",
     "LineResolver",
     "RelativePoseResolver",
     "RingResolver",
     "WorldView",
-    "make_resolver",
+    "approach_path",
 ]

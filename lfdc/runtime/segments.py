@@ -7,14 +7,15 @@ CLI, ``lfdc eval``) without importing the simulator.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 from lfdc.dsl.graph import Segment
 from lfdc.errors import ExecutionError
 from lfdc.runtime.binding import Binding
 from lfdc.runtime.goals import GoalResolver
+from lfdc.runtime.skill_runner import SkillRunner
 from lfdc.sim.success import Rollout
-from lfdc.skills_lib.base import Skill
 
 
 @dataclass(frozen=True)
@@ -58,7 +59,8 @@ class SegmentRun:
     held_since_s: float | None = None
     reached_s: float | None = None  # first time this attempt's goal held
     reason: str = ""
-    skill: Skill | None = None
+    runner: SkillRunner | None = None
+    memory: dict[str, Any] = field(default_factory=dict)  # kept across the segment's retries
     resolver: GoalResolver | None = None
 
     @property

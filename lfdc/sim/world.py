@@ -328,7 +328,7 @@ class World:
     def robot_poses(self) -> np.ndarray:
         """(N, 3) x, y, theta (wrapped) in ``robot_ids`` order."""
         out = np.array([(*b.position, b.angle) for b in self._bodies], dtype=float).reshape(-1, 3)
-        out[:, 2] = math.pi - np.mod(math.pi - out[:, 2], 2 * math.pi)  # wrap to (-pi, pi]
+        out[:, 2] = wrap_angle(out[:, 2])
         return out
 
     def robot_velocities(self) -> np.ndarray:

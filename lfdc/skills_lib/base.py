@@ -1,8 +1,10 @@
 """The lifecycle every skill follows, PD controller or learned policy alike.
 
-Modelled on py_trees' behaviours: the executor owns the tick loop and calls
-``setup`` once, ``initialise`` when a segment starts, ``update`` every control tick and
-``terminate`` when the segment ends. A PD skill and a SAC skill differ only in ``update``.
+Modelled on py_trees' behaviours: ``setup`` once when the skill is made, ``initialise`` when
+a segment starts, ``update`` every control tick, ``terminate`` exactly once when the segment
+ends however it ends. Skills never call these on themselves: a
+:class:`~lfdc.runtime.skill_runner.SkillRunner` owns the calls, as py_trees' ``tick()`` does.
+A PD skill and a SAC skill differ only in ``update``.
 """
 
 from __future__ import annotations
@@ -17,11 +19,13 @@ import numpy as np
 
 
 class Status(enum.Enum):
-    """Outcome of one tick of a skill."""
+    """Outcome of one tick of a skill; ``INVALID`` is what ``terminate`` is told when the
+    segment was stopped from outside (preempted, timed out by the executor, trial over)."""
 
     RUNNING = "running"
     SUCCESS = "success"
     FAILURE = "failure"
+    INVALID = "invalid"
 
 
 @dataclass(frozen=True)
@@ -56,12 +60,17 @@ WheelCommand = tuple[float, float]  # (left, right) wheel speed, m/s
 
 
 class Skill(ABC):
-    """A behaviour that drives one or more robots towards their targets."""
+    """A behaviour that drives one or more robots towards their targets.
+
+    ``failure_reason`` says why the last ``update`` returned FAILURE (one line, for the
+    executor's report); a skill sets it whenever it fails.
+    """
 
     skill_id: ClassVar[str]
+    failure_reason: str | None = None
 
     def setup(self, **resources: Any) -> None:  # noqa: B027 - optional hook
-        """Load what the skill needs once (a policy file, robot limits)."""
+        """Load what the skill needs once (its spec, a policy file, robot limits)."""
 
     @abstractmethod
     def initialise(self, robots: Sequence[int], targets: Mapping[int, SkillTarget]) -> None:

@@ -14,14 +14,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from lfdc.angles import wrap_angle
+from lfdc.robot import DEFAULT_ROBOT, RobotModel
 
 
 @dataclass(frozen=True)
 class DriveLimits:
-    """What the robot hardware allows (Hamster-class robot by default)."""
+    """What the robot hardware allows (the default robot model's by default)."""
 
-    wheel_base_m: float = 0.03
-    max_wheel_speed_mps: float = 0.15
+    wheel_base_m: float = DEFAULT_ROBOT.wheel_base_m
+    max_wheel_speed_mps: float = DEFAULT_ROBOT.max_wheel_speed_mps
+
+    @classmethod
+    def of(cls, robot: RobotModel) -> DriveLimits:
+        """The limits of ``robot``."""
+        return cls(wheel_base_m=robot.wheel_base_m, max_wheel_speed_mps=robot.max_wheel_speed_mps)
 
     @property
     def max_turn_rate_rad_s(self) -> float:

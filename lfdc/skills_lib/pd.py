@@ -29,6 +29,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from lfdc.robot import DEFAULT_ROBOT
 from lfdc.skills_lib.base import Observation, Skill, SkillTarget, Status, WheelCommand
 from lfdc.skills_lib.drive import DriveLimits, PDController, PDGains
 
@@ -398,7 +399,7 @@ class Retreat(PDSkill):
                 self._goal_xy[i] = centre + float(target.params["clearance_m"]) * self._away[i]
             table = target.params.get("table_size")
             if table is not None:
-                lo = 0.022
+                lo = DEFAULT_ROBOT.planning_radius_m  # a robot's footprint inside the table
                 self._goal_xy[i] = np.clip(self._goal_xy[i], lo, np.asarray(table, float) - lo)
 
     def _current_goals(

@@ -13,10 +13,13 @@ import importlib
 import re
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from lfdc.errors import UnknownSkillError
 from lfdc.suggest import did_you_mean
+
+if TYPE_CHECKING:
+    from lfdc.skills_lib.base import Skill
 
 SKILL_REF = re.compile(r"^(?P<name>[a-z][a-z0-9_]*)@(?P<version>[0-9]+)$")
 
@@ -132,13 +135,23 @@ class SkillRegistry:
             raise UnknownSkillError(f"unknown skill '{name}'{self.suggestion(name + '@1')}")
         return versions[-1]
 
-    def make(self, ref: str, **resources: Any) -> Any:
-        """Import the entry point, build the skill and call its ``setup``."""
+    def make(self, ref: str, **resources: Any) -> Skill:
+        """Import the entry point, build the skill and call its ``setup`` with its spec.
+
+        PD and learned skills are made alike: a learned skill finds its stored files through
+        ``spec.metadata`` in ``setup``.
+        """
+        from lfdc.skills_lib.base import Skill
+
         spec = self.get(ref)
         module_name, _, attr = spec.entry_point.partition(":")
         factory = getattr(importlib.import_module(module_name), attr)
-        skill = factory(spec=spec) if spec.kind == "learned" else factory()
-        skill.setup(**resources)
+        skill = factory()
+        if not isinstance(skill, Skill):
+            raise TypeError(
+                f"skill '{ref}': {spec.entry_point} made a {type(skill).__name__}, not a Skill"
+            )
+        skill.setup(spec=spec, **resources)
         return skill
 
 

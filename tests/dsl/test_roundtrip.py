@@ -12,10 +12,21 @@ from lfdc.errors import TaskFileError
 EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples").glob("*.yaml"))
 
 
+# Goal types the runtime cannot execute yet: validate says so where a file uses them.
+NOT_EXECUTABLE_YET = {"colour_sorting": "zone_by_attribute"}
+
+
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
-def test_examples_validate_clean(path: Path) -> None:
+def test_examples_validate_clean_but_for_what_the_runtime_cannot_execute(path: Path) -> None:
     doc = load_task(path)
-    assert doc.problems() == []
+    problems = doc.problems()
+    missing = NOT_EXECUTABLE_YET.get(path.stem)
+    if missing is None:
+        assert problems == []
+    else:
+        uses = [i for i, s in enumerate(doc.task.segments) if s.goal.type == missing]
+        assert [p.field for p in problems] == [f"segments[{i}].goal" for i in uses]
+        assert all(f"cannot execute '{missing}' goals yet" in p.message for p in problems)
     assert path.read_text().startswith("# " + SCHEMA_COMMENT_PREFIX)
 
 

@@ -109,3 +109,10 @@ def test_a_ring_without_its_trigger_still_waits_for_the_intruder() -> None:
     result = Executor(task, World(scene)).run()
     assert result.success, result.reason
     assert result.segments[0].started_s >= scene.objects[0].appear_s - 1e-9
+
+
+def test_the_declared_capabilities_are_the_resolvers_the_executor_has() -> None:
+    from lfdc.runtime.capabilities import EXECUTABLE_GOAL_TYPES
+    from lfdc.runtime.resolvers import RESOLVERS
+
+    assert frozenset(RESOLVERS) == EXECUTABLE_GOAL_TYPES

@@ -7,7 +7,7 @@ never, or fails on cue, so order and sync edges, timeouts and retries can be che
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import pytest
 
@@ -22,29 +22,55 @@ from lfdc.skills_lib.registry import SkillRegistry, SkillSpec
 
 
 class Scripted(Skill):
-    """Succeeds after ``ticks`` updates (-1: never); ``fail_at`` fails on that tick."""
+    """Succeeds after ``ticks`` updates (-1: never); ``fail_at`` fails on that tick, and
+    ``raise_at`` raises there. Every lifecycle call is logged in ``calls``."""
 
     skill_id: ClassVar[str] = "scripted"
     plan: ClassVar[dict[str, tuple[int, int]]] = {}
-
-    def setup(self, **resources: Any) -> None:
-        self.failure_reason: str | None = None
+    raise_at: ClassVar[int] = -1
+    calls: ClassVar[list[tuple[str, str]]] = []
 
     def initialise(self, robots: Sequence[int], targets: Mapping[int, SkillTarget]) -> None:
         self.robots = list(robots)
+        self.key = ",".join(map(str, robots))
         self.count = 0
-        key = ",".join(map(str, robots))
-        self.ticks, self.fail_at = self.plan.get(key, (3, -1))
+        self.ticks, self.fail_at = self.plan.get(self.key, (3, -1))
+        self.calls.append(("initialise", self.key))
 
     def update(self, observation: Observation) -> tuple[Status, dict[int, WheelCommand]]:
         self.count += 1
         stop = {r: (0.0, 0.0) for r in self.robots}
+        if self.count == self.raise_at:
+            raise RuntimeError("scripted crash")
         if self.count == self.fail_at:
             self.failure_reason = "scripted failure on cue"
             return Status.FAILURE, stop
         if self.ticks >= 0 and self.count >= self.ticks:
             return Status.SUCCESS, stop
         return Status.RUNNING, stop
+
+    def terminate(self, status: Status) -> None:
+        self.calls.append((f"terminate:{status.value}", self.key))
+
+
+@pytest.fixture(autouse=True)
+def _fresh_script() -> None:
+    Scripted.plan, Scripted.raise_at, Scripted.calls = {}, -1, []
+
+
+def _balanced() -> bool:
+    """Every initialise was followed by exactly one terminate before the next."""
+    open_keys: set[str] = set()
+    for call, key in Scripted.calls:
+        if call == "initialise":
+            if key in open_keys:
+                return False
+            open_keys.add(key)
+        else:
+            if key not in open_keys:
+                return False
+            open_keys.discard(key)
+    return not open_keys
 
 
 def registry() -> SkillRegistry:
@@ -148,3 +174,46 @@ def test_an_unmatched_entity_is_a_plan_error() -> None:
     t.entities.objects[0] = t.entities.objects[0].model_copy(update={"kind": "leader"})
     with pytest.raises(PlanError, match="matches no free scene object"):
         bind(t, w.scene)
+
+
+def _terminations() -> list[str]:
+    return [c for c, _ in Scripted.calls if c.startswith("terminate")]
+
+
+def test_terminate_follows_every_success() -> None:
+    assert Executor(task(), world(), registry=registry()).run().success
+    assert _balanced() and set(_terminations()) == {"terminate:success"}
+
+
+def test_terminate_follows_timeouts_and_retries() -> None:
+    t = task(timeout_s=0.5)
+    w = world()
+    b = bind(t, w.scene)
+    Scripted.plan = {",".join(map(str, b.roles["a"])): (-1, -1)}  # s1 times out, twice
+    with pytest.raises(SegmentFailed, match="timed out"):
+        Executor(t, w, binding=b, registry=registry()).run()
+    assert _balanced()
+    assert _terminations().count("terminate:failure") == 2  # the attempt and its retry
+
+
+def test_terminate_follows_a_failure_and_the_trial_end() -> None:
+    t = task()
+    w = world()
+    b = bind(t, w.scene)
+    Scripted.plan = {
+        ",".join(map(str, b.roles["a"])): (10, 2),  # s1 fails on cue, twice
+        ",".join(map(str, b.roles["b"])): (-1, -1),  # s3 runs on
+    }
+    with pytest.raises(SegmentFailed, match="scripted failure on cue"):
+        Executor(t, w, binding=b, registry=registry()).run()
+    assert _balanced()
+    assert _terminations().count("terminate:failure") == 2
+    assert _terminations().count("terminate:invalid") == 1  # s3, running when the trial ended
+
+
+def test_terminate_follows_an_exception_in_the_skill() -> None:
+    Scripted.raise_at = 2
+    with pytest.raises(RuntimeError, match="scripted crash"):
+        Executor(task(), world(), registry=registry()).run()
+    assert _balanced()
+    assert "terminate:failure" in _terminations()

@@ -14,9 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from lfdc.geometry import convex_polygon_distance
+from lfdc.robot import DEFAULT_ROBOT
 
-# A robot is ~0.04 m across; 0.022 m bounds its footprint (marker plate included).
-ROBOT_RADIUS_M = 0.022
+# The robots' planning radius (lfdc.robot): what keeps their footprints apart.
+ROBOT_RADIUS_M = DEFAULT_ROBOT.planning_radius_m
 DEFAULT_TABLE_SIZE_M = (0.80, 0.60)
 
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from lfdc.angles import wrap_angle
 from lfdc.geometry import convex_polygon_gap
+from lfdc.robot import DEFAULT_ROBOT
 from lfdc.sim.demonstrators.teleop import Teleop, detour, support, unit
 from lfdc.sim.scene import ObjectSpec, Scene, object_outline
 
@@ -28,7 +29,7 @@ Tick = tuple[tuple[float, float], str | None, str | None]  # wheels, skill, targ
 Program = Iterator[Tick]
 IDLE: tuple[float, float] = (0.0, 0.0)
 STUCK_S = 2.0  # an approach that makes no progress for this long is given up
-ROBOT_HALF_M = 0.02  # half the side of the simulator's robots
+ROBOT_HALF_M = DEFAULT_ROBOT.size_m / 2  # half the side of the simulator's robots
 
 
 class Demonstrator:

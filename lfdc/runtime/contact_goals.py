@@ -1,0 +1,259 @@
+"""Resolvers of the contact tasks' goals: where pushers touch an object, and where the object
+must end.
+
+``contact`` goals go through the contact planner (:mod:`lfdc.runtime.planner.contact`): for a
+push, the face opposite the direction to the ``toward`` entity (the goal zone); for a turn,
+opposite corners of the longest pair of faces. With ``standoff_m`` the targets are the
+pre-contact points (the approach skill stops there, facing the face); without, the contact
+points themselves (move-to-contact drives straight in). Robots take the contacts that cost
+the least total travel, so the approach and the contact segment agree on who goes where.
+
+``object_pose`` goals are about the object, not the robots: the target given to the (learned)
+skill carries the object's goal in ``params`` (``object_goal_xy``, ``object_goal_theta``,
+tolerances, the table), fixed when the segment starts and kept across its retries, so a
+half turn is always measured from where the object was when turning began.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from lfdc.angles import wrap_angle
+from lfdc.dsl.goals import ContactGoal, ObjectPoseGoal
+from lfdc.dsl.graph import Segment
+from lfdc.errors import PlanError
+from lfdc.robot import DEFAULT_ROBOT
+from lfdc.runtime.allocation import allocate_slots
+from lfdc.runtime.binding import Binding
+from lfdc.runtime.goals import FACE_TOLERANCE_RAD, GoalResolver, WorldView, approach_path
+from lfdc.runtime.planner import (
+    ROBOT_RADIUS_M,
+    ContactPlan,
+    Disc,
+    Obstacle,
+    footprint_for,
+    plan_push_contacts,
+    plan_rotate_contacts,
+)
+from lfdc.skills_lib.base import SkillTarget
+
+# How close an approach must come to its pre-contact point: the contact skill then drives
+# in along the face normal from wherever within this the robot stopped.
+PRECONTACT_TOLERANCE_M = 0.01
+# A robot at its contact point may stand this far off it (it stops where it touches).
+CONTACT_TOLERANCE_M = 0.02
+# A robot comes in to its pre-contact point straight along the face normal from this far out.
+ENTRY_M = 0.05
+# Neighbours at their pre-contact points stand at least this far apart, so each can turn in
+# place to face the object (a square robot sweeps its half-diagonal): the robot's diagonal
+# plus a margin. Move-to-contact closes in on the (nearer) contact points as it creeps in.
+PRECONTACT_PITCH_M = DEFAULT_ROBOT.size_m * math.sqrt(2) + 0.006
+
+
+class ContactResolver(GoalResolver):
+    """``contact``: the planner's (pre-)contact points, one per robot, facing the object."""
+
+    def __init__(
+        self,
+        segment: Segment,
+        robots: Sequence[int],
+        binding: Binding,
+        memory: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(segment, robots, binding, memory)
+        self.goal: ContactGoal = segment.goal  # type: ignore[assignment]
+
+    @property
+    def tolerance_m(self) -> float:
+        return PRECONTACT_TOLERANCE_M * 2 if self.goal.standoff_m > 0 else CONTACT_TOLERANCE_M
+
+    def _toward_xy(self, view: WorldView) -> np.ndarray:
+        toward = self.goal.toward
+        if toward is None:
+            raise PlanError(f"segment '{self.segment.id}': a push contact needs 'toward' (a zone)")
+        zones = self.binding.zones.get(toward)
+        if zones:
+            if len(zones) > 1:
+                raise PlanError(
+                    f"segment '{self.segment.id}': '{toward}' stands for {len(zones)} zones; "
+                    "a contact can head for one"
+                )
+            return np.asarray(view.zone_centres[zones[0]], dtype=float)
+        return self.object_pose(view, toward)[:2]
+
+    def plan(self, view: WorldView) -> ContactPlan:
+        oid = self.scene_object(self.goal.object)
+        pose = self.object_pose(view, self.goal.object)
+        spec = view.objects[oid]
+        footprint = footprint_for(spec.shape, spec.size_m)
+        standoff = self.goal.standoff_m
+        if self.goal.mode == "rotate":
+            return plan_rotate_contacts(
+                pose, footprint, n_robots=len(self.robots), standoff_m=standoff,
+                segment_id=self.segment.id,
+            )  # fmt: skip
+        return plan_push_contacts(
+            pose, footprint, len(self.robots), goal_xy=self._toward_xy(view),
+            standoff_m=standoff, segment_id=self.segment.id,
+        )  # fmt: skip
+
+    def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
+        plan = self.plan(view)
+        points = plan.contact_xy if self.goal.standoff_m <= 0 else spread(plan.precontact_xy)
+        robot_xy = np.array([view.robot_poses[r][:2] for r in self.robots])
+        slot_of = allocate_slots(self.robots, robot_xy, points, segment_id=self.segment.id)
+        oid = self.scene_object(self.goal.object)
+        obstacles = self.obstacles(view)
+        out = {}
+        for r in self.robots:
+            k = slot_of[r]
+            params: dict[str, Any] = {}
+            if self.goal.standoff_m > 0:  # around the object, and off the others' spots
+                others = [
+                    Obstacle(
+                        (float(q[0]), float(q[1]), 0.0), Disc(ROBOT_RADIUS_M), f"robot {o}'s spot"
+                    )
+                    for o, q in ((o, points[slot_of[o]]) for o in self.robots if o != r)
+                ]
+                params["waypoints"] = self._entry_path(
+                    view, r, points[k], plan.face_normals[k], obstacles, others
+                )
+            out[r] = SkillTarget(
+                position=points[k],
+                heading=float(plan.headings[k]),
+                tolerance_m=PRECONTACT_TOLERANCE_M if self.goal.standoff_m > 0 else 0.003,
+                heading_tolerance_rad=FACE_TOLERANCE_RAD,
+                object_id=oid,
+                params=params,
+            )
+        self.targets = out
+        return out
+
+    def _entry_path(
+        self,
+        view: WorldView,
+        robot: int,
+        spot: np.ndarray,
+        normal: np.ndarray,
+        obstacles: list[Obstacle],
+        others: list[Obstacle],
+    ) -> np.ndarray:
+        """A path that ends coming straight in along the face normal, from ``ENTRY_M`` out,
+        so a robot never cuts across its neighbour's spot beside it on the same face."""
+        entry = spot + ENTRY_M * np.asarray(normal, dtype=float)
+        w, h = view.table_size
+        inside = ROBOT_RADIUS_M <= entry[0] <= w - ROBOT_RADIUS_M and (
+            ROBOT_RADIUS_M <= entry[1] <= h - ROBOT_RADIUS_M
+        )
+        goal = entry if inside else spot
+        path = approach_path(
+            view.robot_poses[robot], goal, obstacles, others, view.table_size, self.segment.id
+        )
+        return np.vstack([path, spot[None, :]]) if inside else path
+
+
+def spread(points: np.ndarray, pitch_m: float = PRECONTACT_PITCH_M) -> np.ndarray:
+    """Points on one line (a face's pre-contact points) moved apart about their centre until
+    neighbours are at least ``pitch_m`` apart."""
+    if len(points) < 2:
+        return points
+    centre = points.mean(axis=0)
+    offsets = points - centre
+    gaps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    scale = max(1.0, pitch_m / max(float(gaps.min()), 1e-9))
+    return centre + scale * offsets
+
+
+class ObjectPoseResolver(GoalResolver):
+    """``object_pose``: the object's goal, relative to a zone or to its own start pose."""
+
+    def __init__(
+        self,
+        segment: Segment,
+        robots: Sequence[int],
+        binding: Binding,
+        memory: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(segment, robots, binding, memory)
+        self.goal: ObjectPoseGoal = segment.goal  # type: ignore[assignment]
+
+    @property
+    def tolerance_m(self) -> float:
+        return self.goal.position_tolerance_m
+
+    def _object_goal(self, view: WorldView) -> tuple[np.ndarray, float | None]:
+        """(goal xy, goal heading or None), fixed at the segment's first attempt."""
+        if "object_goal" in self.memory:
+            return self.memory["object_goal"]  # type: ignore[no-any-return]
+        goal, pose = self.goal, self.object_pose(view, self.goal.object)
+        zones = self.binding.zones.get(goal.reference)
+        if goal.reference == goal.object:
+            c, s = math.cos(pose[2]), math.sin(pose[2])
+            ox, oy = goal.offset_m
+            xy = pose[:2] + np.array([c * ox - s * oy, s * ox + c * oy])
+        elif zones:
+            if len(zones) > 1:
+                raise PlanError(
+                    f"segment '{self.segment.id}': '{goal.reference}' stands for {len(zones)} "
+                    "zones; an object pose is relative to one"
+                )
+            xy = np.asarray(view.zone_centres[zones[0]], dtype=float) + np.asarray(goal.offset_m)
+        else:
+            raise PlanError(
+                f"segment '{self.segment.id}': an object pose relative to '{goal.reference}' "
+                "(a zone, or the object itself) cannot be planned"
+            )
+        theta = None
+        if goal.rotation_rad is not None:
+            theta = float(wrap_angle(float(pose[2]) + goal.rotation_rad))
+        self.memory["object_goal"] = (xy, theta)
+        return xy, theta
+
+    def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
+        xy, theta = self._object_goal(view)
+        oid = self.scene_object(self.goal.object)
+        params = {
+            "object_goal_xy": xy,
+            "object_goal_theta": theta,
+            "position_tolerance_m": self.goal.position_tolerance_m,
+            "rotation_tolerance_rad": self.goal.rotation_tolerance_rad,
+            "table_size": view.table_size,
+        }
+        self.targets = {
+            r: SkillTarget(
+                position=np.asarray(view.robot_poses[r][:2], dtype=float),
+                object_id=oid,
+                params=params,
+            )
+            for r in self.robots
+        }
+        return self.targets
+
+    def object_errors(self, view: WorldView) -> tuple[float, float]:
+        """The object's distance from its goal (m) and heading error (rad, 0 without one)."""
+        xy, theta = self._object_goal(view)
+        pose = self.object_pose(view, self.goal.object)
+        turn = 0.0 if theta is None else abs(float(wrap_angle(float(pose[2]) - theta)))
+        return float(np.linalg.norm(pose[:2] - xy)), turn
+
+    def errors_m(self, view: WorldView) -> np.ndarray:
+        """Every robot is as far from done as the object is from its goal."""
+        return np.full(len(self.robots), self.object_errors(view)[0])
+
+    def holds(self, view: WorldView) -> bool:
+        distance, turn = self.object_errors(view)
+        return distance <= self.goal.position_tolerance_m and (
+            self.goal.rotation_rad is None or turn <= self.goal.rotation_tolerance_rad
+        )
+
+
+def zone_centres(zones: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """Scene zone id -> centre (table frame), for :class:`WorldView`."""
+    return {zid: np.array([z.x, z.y]) for zid, z in zones.items()}
+
+
+__all__ = ["ContactResolver", "ObjectPoseResolver", "spread", "zone_centres"]
