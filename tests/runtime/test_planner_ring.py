@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import time
 
 import numpy as np
 import pytest
@@ -127,13 +126,18 @@ def test_ring_avoids_an_obstacle_by_rotating():
     ],
     ids=["too-many-robots", "too-big", "in-a-corner", "target-off-table"],
 )
-def test_infeasible_ring_raises_fast_naming_the_segment(n, radius, target, needle):
+def test_infeasible_ring_is_refused_before_ipopt_naming_the_segment(
+    n, radius, target, needle, monkeypatch
+):
     planner = RingPlanner(n)
     robots = np.random.default_rng(0).uniform(0.05, 0.5, (n, 2))
-    t0 = time.perf_counter()
+
+    def no_ipopt(*args, **kwargs):  # Ipopt takes ~80 ms to fail: the checks come first
+        raise AssertionError("Ipopt was asked to solve an infeasible ring")
+
+    monkeypatch.setattr(planner, "_refine", no_ipopt)
     with pytest.raises(PlanError, match="segment 'attack-2'") as err:
         planner.solve(np.array(target), radius, robots, TABLE, segment_id="attack-2")
-    assert time.perf_counter() - t0 < 0.02  # refused before Ipopt (which fails in ~80 ms)
     assert needle in str(err.value)
 
 
