@@ -10,13 +10,19 @@ imports no controller, torch or SB3: entry points load on :meth:`SkillRegistry.m
 from __future__ import annotations
 
 import importlib
+import json
 import re
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
 
 from lfdc.errors import UnknownSkillError
 from lfdc.suggest import did_you_mean
+
+if TYPE_CHECKING:
+    from lfdc.skills_lib.manifest import SkillManifest, StoredSkill
+    from lfdc.skills_lib.store import SkillStore
 
 SKILL_REF = re.compile(r"^(?P<name>[a-z][a-z0-9_]*)@(?P<version>[0-9]+)$")
 
@@ -182,3 +188,115 @@ APRIORI_SKILLS: tuple[SkillSpec, ...] = (
 def default_registry() -> SkillRegistry:
     """A fresh registry holding the four apriori skills."""
     return SkillRegistry(APRIORI_SKILLS)
+
+
+LEARNED_ENTRY_POINT = "lfdc.skills_lib.learned.skill:LearnedSkill"
+# The segment classifiers shipped in the package (lfdc.compiler.classifier reads them here).
+SHIPPED_CLASSIFIERS = Path(__file__).resolve().parent / "classifiers"
+CLASSIFIER_MODEL_FILE = "tree.pkl"  # lfdc.compiler.classifier.MODEL_FILE
+_PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+
+
+def _module_file(entry_point: str) -> Path:
+    """The source file of an entry point's module, found without importing it."""
+    module = entry_point.partition(":")[0]
+    return _PACKAGE_ROOT.joinpath(*module.split(".")[1:]).with_suffix(".py")
+
+
+def _pd_manifest(spec: SkillSpec) -> SkillManifest:
+    from lfdc.skills_lib.manifest import SkillManifest, SkillSignature, library_versions
+
+    return SkillManifest(
+        name=spec.name,
+        version=spec.version,
+        kind="pd",
+        description=spec.description,
+        signature=SkillSignature(
+            goal_types=sorted(spec.goal_types),
+            robots_min=spec.robots_min,
+            robots_max=spec.robots_max,
+            entity_kinds=sorted(spec.entity_kinds) if spec.entity_kinds is not None else None,
+            per_robot=spec.per_robot,
+        ),
+        library_versions={"lfdc": library_versions().get("lfdc", "")},
+        details={"entry_point": spec.entry_point},
+    )
+
+
+def _classifier_manifest(folder: Path) -> SkillManifest | None:
+    """The segment classifier's own manifest, in the store's terms (None: unreadable)."""
+    from lfdc.skills_lib.manifest import SkillManifest
+
+    try:
+        own = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
+        return SkillManifest(
+            name=own["name"],
+            version=int(own["version"]),
+            kind="classifier",
+            description=str(own.get("kind", "segment classifier")),
+            metrics={
+                "training_accuracy": own.get("training_accuracy"),
+                "training_counts": own.get("training_counts", {}),
+            },
+            library_versions={
+                "lfdc": str(own.get("lfdc_version", "")),
+                "scikit-learn": str(own.get("sklearn_version", "")),
+            },
+            details={
+                "labels": own.get("labels", []),
+                "features": len(own.get("features", [])),
+                "sources": len(own.get("sources", [])),
+                "seed": own.get("seed"),
+            },
+            files={CLASSIFIER_MODEL_FILE: own["sha256"]},
+        )
+    except (OSError, ValueError, KeyError, TypeError):
+        return None  # lfdc.compiler.classifier.load says what is wrong when it is used
+
+
+def shipped_skills() -> list[StoredSkill]:
+    """The read-only skills that come with lfdc: the PD skills and the segment classifiers."""
+    from lfdc.skills_lib.manifest import StoredSkill
+
+    skills = [
+        StoredSkill(
+            spec.name, spec.version, _module_file(spec.entry_point), _pd_manifest(spec), True
+        )
+        for spec in APRIORI_SKILLS
+    ]
+    for folder in sorted(SHIPPED_CLASSIFIERS.glob("*@*")):
+        manifest = _classifier_manifest(folder)
+        if manifest is not None and manifest.version is not None and folder.name == manifest.ref:
+            skills.append(StoredSkill(manifest.name, manifest.version, folder, manifest, True))
+    return skills
+
+
+def learned_spec(skill: StoredSkill) -> SkillSpec:
+    """The registry entry for a stored learned skill; :meth:`SkillRegistry.make` builds it."""
+    sig = skill.manifest.signature
+    return SkillSpec(
+        name=skill.name,
+        version=skill.version,
+        kind="learned",
+        entry_point=LEARNED_ENTRY_POINT,
+        goal_types=frozenset(sig.goal_types),
+        robots_min=sig.robots_min,
+        robots_max=sig.robots_max,
+        entity_kinds=frozenset(sig.entity_kinds) if sig.entity_kinds is not None else None,
+        per_robot=sig.per_robot,
+        description=skill.manifest.description,
+        metadata={"path": str(skill.path), "ref": skill.ref, "manifest": skill.manifest},
+    )
+
+
+def registry_with_store(store: SkillStore, base: SkillRegistry | None = None) -> SkillRegistry:
+    """The apriori skills (or ``base``'s) plus every learned skill in ``store``.
+
+    Manifests are read, files are not hashed: the learned skill verifies its folder when it
+    loads (:func:`lfdc.skills_lib.manifest.verify_skill_folder`).
+    """
+    registry = SkillRegistry(base if base is not None else APRIORI_SKILLS)
+    for skill in store.list():
+        if skill.manifest.kind == "learned" and skill.ref not in registry:
+            registry.register(learned_spec(skill))
+    return registry
