@@ -138,6 +138,17 @@ class SkillRegistry:
             raise UnknownSkillError(f"unknown skill '{name}'{self.suggestion(name + '@1')}")
         return versions[-1]
 
+    def resolve(self, ref: str) -> str:
+        """The id ``ref`` means: ``name@version`` itself, or for a bare ``name`` its newest.
+
+        ``lfdc validate`` reports this for a task file naming a skill without a version.
+        """
+        if "@" in ref:
+            return self.get(ref).id
+        if not SKILL_REF.match(f"{ref}@1"):
+            raise UnknownSkillError(f"malformed skill id '{ref}' (expected name or name@version)")
+        return self.latest(ref).id
+
     def make(self, ref: str, **resources: Any) -> Any:
         """Import the entry point, build the skill and call its ``setup``."""
         spec = self.get(ref)

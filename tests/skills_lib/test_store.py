@@ -360,3 +360,18 @@ def test_the_root_comes_from_the_argument_then_env_then_xdg(
 def test_store_errors_are_lfdc_errors() -> None:
     for cls in (SkillStoreError, SkillIntegrityError, SkillExistsError, UnsafeArchiveError):
         assert issubclass(cls, LfdcError)
+
+
+def test_a_bare_name_resolves_to_the_newest_in_the_registry_too(
+    store: SkillStore, tmp_path: Path
+) -> None:
+    for seed in (1, 2):
+        store.add(assemble(tmp_path / f"b{seed}", seed), transport_manifest())
+    registry = registry_with_store(store)
+    assert registry.resolve("transport") == "transport@2" == store.resolve("transport")
+    assert registry.resolve("transport@1") == "transport@1"
+    assert registry.resolve("approach") == "approach@1"
+    with pytest.raises(UnknownSkillError, match=r"unknown skill 'transport@3'.*'transport@2'"):
+        registry.resolve("transport@3")
+    with pytest.raises(UnknownSkillError, match="malformed skill id 'Transport'"):
+        registry.resolve("Transport")
