@@ -16,7 +16,9 @@ import os
 import re
 import shutil
 import tempfile
-from collections.abc import Iterable
+import time
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from lfdc.errors import UnknownSkillError
@@ -53,6 +55,8 @@ ENV_VAR = "LFDC_SKILLS"
 STAGING_PREFIX = ".staging-"  # work folders inside the store; never listed
 TRASH_PREFIX = ".trash-"  # a removed skill is renamed here first, so it vanishes at once
 SKILL_FOLDER = re.compile(r"^(?P<name>[a-z][a-z0-9_]*)@(?P<version>[1-9][0-9]*)$")
+# A work folder untouched this long belongs to a process that died (a copy takes seconds).
+STALE_WORK_FOLDER_S = 24 * 3600.0
 # Each failed rename means another process took that version; this bounds a livelock only.
 MAX_COMMIT_ATTEMPTS = 1000
 
@@ -181,13 +185,13 @@ class SkillStore:
                 manifest = read_manifest(path)
             except SkillIntegrityError:
                 continue  # reported by damaged()
-            if manifest.ref == ref:
+            if manifest.ref == ref and ref not in self.shipped:
                 skills.append(StoredSkill(manifest.name, _sort_key(ref)[1], path, manifest))
         return sorted(skills, key=lambda s: (s.name, s.version))
 
     def damaged(self) -> dict[str, str]:
         """Store folders that :meth:`list` leaves out, by ref, with why."""
-        listed = {s.ref for s in self.list()}
+        listed = {s.ref for s in self.list() if not s.read_only}
         problems = {}
         for ref, path in self.folders().items():
             if ref in listed:
@@ -197,7 +201,10 @@ class SkillStore:
             except SkillIntegrityError as exc:
                 problems[ref] = str(exc)
                 continue
-            problems[ref] = f"{path / MANIFEST_FILE}: names skill '{manifest.ref}', not '{ref}'"
+            if ref in self.shipped:
+                problems[ref] = f"{path}: shadowed by the skill of that name shipped with lfdc"
+            else:
+                problems[ref] = f"{path / MANIFEST_FILE}: names skill '{manifest.ref}', not '{ref}'"
         return problems
 
     def problems(self, skill: StoredSkill) -> builtins.list[str]:
@@ -211,20 +218,20 @@ class SkillStore:
     def add(self, folder: Path | str, manifest: SkillManifest) -> StoredSkill:
         """Store a copy of an assembled skill folder as ``manifest.version`` if free, else the next.
 
-        The manifest's ``files`` are filled from the folder (or, when given, must match it);
-        missing library versions and the creation time are filled in. The source folder is
-        left as it was.
+        The manifest's ``files`` are filled from the folder; any it lists already must match
+        (a file written by a ``save`` that returned its hash). Missing library versions and the
+        creation time are filled in. The source folder is left as it was.
         """
         source = Path(folder)
         if not source.is_dir():
             raise SkillStoreError(f"{source}: not a folder")
         actual = hash_folder(source)
-        if manifest.files and manifest.files != actual:
-            differs = file_problems(source, manifest.files)
+        differs = [p for p in file_problems(source, manifest.files) if "extra file" not in p]
+        if differs:
             raise SkillIntegrityError(f"cannot add skill '{manifest.name}': {differs[0]}")
-        with self._staging() as staging:
+        with self._writing(f"add skill '{manifest.name}'"), self._staging() as staging:
             payload = staging / "skill"
-            shutil.copytree(source, payload, ignore=shutil.ignore_patterns(MANIFEST_FILE))
+            shutil.copytree(source, payload, ignore=_top_level_manifest(source))
             copied = hash_folder(payload)
             if copied != actual:
                 raise SkillStoreError(f"{source}: files changed while being copied; add it again")
@@ -252,9 +259,14 @@ class SkillStore:
             skill: StoredSkill | None = self.get(ref)
         except SkillIntegrityError:
             skill = None  # a damaged skill can still be removed
-        trash = Path(tempfile.mkdtemp(prefix=f"{TRASH_PREFIX}{ref}-", dir=self.root))
-        os.rename(path, trash / "skill")
-        shutil.rmtree(trash, ignore_errors=True)
+        with self._writing(f"remove skill '{ref}'"):
+            trash = Path(tempfile.mkdtemp(prefix=f"{TRASH_PREFIX}{ref}-", dir=self.root))
+            try:
+                os.rename(path, trash / "skill")
+            except FileNotFoundError:
+                raise UnknownSkillError(f"skill '{ref}' was removed meanwhile") from None
+            finally:
+                shutil.rmtree(trash, ignore_errors=True)
         return skill
 
     def export(self, ref: str, out_tar: Path | str) -> Path:
@@ -264,7 +276,8 @@ class SkillStore:
             raise ReadOnlySkillError(
                 f"skill '{skill.ref}' ships with lfdc (read-only): every installation has it"
             )
-        return archive.write_archive(skill.path, skill.ref, Path(out_tar))
+        with self._writing(f"export skill '{skill.ref}' to {out_tar}"):
+            return archive.write_archive(skill.path, skill.ref, Path(out_tar))
 
     def import_(self, tar: Path | str, *, new_version: bool = False) -> StoredSkill:
         """Store the skill in an exported archive under its own version, checked first.
@@ -273,7 +286,7 @@ class SkillStore:
         a different one is refused unless ``new_version`` stores it as the next free version.
         """
         tar = Path(tar)
-        with self._staging() as staging:
+        with self._writing(f"import {tar}"), self._staging() as staging:
             top = archive.extract_archive(tar, staging)
             manifest = read_manifest(top)
             if manifest.ref != top.name:
@@ -289,7 +302,7 @@ class SkillStore:
 
     def _existing_identical(self, manifest: SkillManifest, tar: Path) -> StoredSkill:
         existing = self.get(manifest.ref)
-        if existing.manifest.files == manifest.files and existing.manifest.kind == manifest.kind:
+        if existing.manifest == manifest:
             return existing
         raise SkillExistsError(
             f"{tar}: skill '{manifest.ref}' is already in {self.root} with other files; "
@@ -298,7 +311,31 @@ class SkillStore:
 
     def _staging(self) -> _Staging:
         self.root.mkdir(parents=True, exist_ok=True)
+        self._sweep()
         return _Staging(Path(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=self.root)))
+
+    def _sweep(self) -> None:
+        """Delete work folders a killed process left behind (old enough to be nobody's now)."""
+        now = time.time()
+        for path in self.root.glob(".*-*"):
+            if not path.name.startswith((STAGING_PREFIX, TRASH_PREFIX)):
+                continue
+            try:
+                stale = now - path.stat().st_mtime > STALE_WORK_FOLDER_S
+            except FileNotFoundError:
+                continue
+            if stale:
+                shutil.rmtree(path, ignore_errors=True)
+
+    @contextmanager
+    def _writing(self, action: str) -> Iterator[None]:
+        """Turn a file system refusal (permissions, a full disk, a file in the way) into one line."""
+        try:
+            yield
+        except SkillStoreError:
+            raise  # SkillExistsError is an OSError too: keep it as it is
+        except OSError as exc:
+            raise SkillStoreError(f"{self.root}: cannot {action}: {exc}") from None
 
     def _next_version(self, name: str) -> int:
         return max(self.versions(name), default=0) + 1
@@ -331,6 +368,15 @@ class SkillStore:
                 continue
             return StoredSkill(manifest.name, version, self.root / ref, final)
         raise SkillStoreError(f"{self.root}: no free version of '{manifest.name}' found")
+
+
+def _top_level_manifest(source: Path) -> Callable[[str, list[str]], list[str]]:
+    """A copytree ``ignore`` that skips only ``source/manifest.json`` (the store writes its own)."""
+
+    def ignore(folder: str, names: list[str]) -> list[str]:
+        return [MANIFEST_FILE] if Path(folder) == source and MANIFEST_FILE in names else []
+
+    return ignore
 
 
 class _Staging:

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import contextlib
 import io
 import multiprocessing
+import os
 import tarfile
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lfdc.errors import LfdcError, UnknownSkillError
 from lfdc.skills_lib.archive import UnsafeArchiveError
@@ -22,6 +27,7 @@ from lfdc.skills_lib.manifest import (
 )
 from lfdc.skills_lib.registry import APRIORI_SKILLS, LEARNED_ENTRY_POINT, registry_with_store
 from lfdc.skills_lib.store import (
+    STALE_WORK_FOLDER_S,
     ReadOnlySkillError,
     SkillExistsError,
     SkillIntegrityError,
@@ -375,3 +381,84 @@ def test_a_bare_name_resolves_to_the_newest_in_the_registry_too(
         registry.resolve("transport@3")
     with pytest.raises(UnknownSkillError, match="malformed skill id 'Transport'"):
         registry.resolve("Transport")
+
+
+def test_add_keeps_hashes_a_save_returned_and_fills_in_the_rest(
+    store: SkillStore, tmp_path: Path
+) -> None:
+    source = assemble(tmp_path / "b")
+    (source / "classifier" / MANIFEST_FILE).write_text("{}\n")  # only the top one is the store's
+    (source / MANIFEST_FILE).write_text("stale\n")
+    saved = {"policy.npy": sha256_file(source / "policy.npy")}  # as a save() returns them
+    stored = store.add(source, transport_manifest().model_copy(update={"files": saved}))
+    assert sorted(stored.manifest.files) == [
+        "classifier/classifier.json",
+        "classifier/manifest.json",
+        "policy.npy",
+    ]
+    assert store.get("transport@1").manifest == stored.manifest
+
+
+def test_work_folders_of_dead_processes_are_swept(store: SkillStore, tmp_path: Path) -> None:
+    store.root.mkdir(parents=True)
+    stale = store.root / ".staging-dead"
+    fresh = store.root / ".staging-busy"
+    for folder in (stale, fresh):
+        (folder / "skill").mkdir(parents=True)
+    old = time.time() - STALE_WORK_FOLDER_S - 60
+    os.utime(stale, (old, old))
+    store.add(assemble(tmp_path / "b"), transport_manifest())
+    assert not stale.exists() and fresh.exists()
+    assert list(store.folders()) == ["transport@1"]
+
+
+def test_a_store_that_cannot_be_written_is_one_line(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    store = SkillStore(blocker / "skills")
+    with pytest.raises(SkillStoreError, match=r"cannot add skill 'transport': \[Errno 20\]"):
+        store.add(assemble(tmp_path / "b"), transport_manifest())
+    good = SkillStore(tmp_path / "skills")
+    good.add(assemble(tmp_path / "b2"), transport_manifest())
+    with pytest.raises(SkillStoreError, match=r"cannot export skill 'transport@1' to "):
+        good.export("transport", blocker / "t.tar.gz")
+
+
+def test_a_folder_shadowing_a_shipped_skill_is_not_listed(store: SkillStore) -> None:
+    (store.root / "approach@1").mkdir(parents=True)
+    (store.root / "approach@1" / MANIFEST_FILE).write_text(
+        SkillManifest(name="approach", version=1, kind="learned").to_json()
+    )
+    assert [s.ref for s in store.list()].count("approach@1") == 1
+    assert store.get("approach@1").read_only
+    assert "shadowed by the skill of that name shipped" in store.damaged()["approach@1"]
+
+
+def test_an_archive_with_other_metadata_under_a_stored_version_is_refused(
+    store: SkillStore, tmp_path: Path
+) -> None:
+    stored = store.add(assemble(tmp_path / "b"), transport_manifest())
+    edited = stored.manifest.model_copy(update={"metrics": {"success_rate": 1.0}})
+    (stored.path / MANIFEST_FILE).write_text(edited.to_json())
+    tar = store.export("transport@1", tmp_path / "t.tar.gz")
+    (stored.path / MANIFEST_FILE).write_text(stored.manifest.to_json())
+    with pytest.raises(SkillExistsError, match="already in"):
+        store.import_(tar)
+    assert store.get("transport@1").manifest.metrics == {"success_rate": 0.93}
+
+
+MEMBER_PART = st.sampled_from(["transport@1", "a", "..", ".", "", "b.npy", "/"])
+
+
+@settings(max_examples=60, deadline=None)
+@given(names=st.lists(st.lists(MEMBER_PART, min_size=1, max_size=4), min_size=1, max_size=4))
+def test_no_archive_member_lands_outside_the_store(tmp_path_factory, names) -> None:  # type: ignore[no-untyped-def]
+    base = tmp_path_factory.mktemp("prop")
+    members = [_file("/".join(parts)) for parts in names]
+    tar = _tar_with(base, "x.tar.gz", _file("transport@1/manifest.json"), *members)
+    store = SkillStore(base / "deep" / "skills")
+    with contextlib.suppress(SkillStoreError):
+        store.import_(tar)
+    outside = [p for p in base.rglob("*") if base / "deep" not in p.parents and p != base / "deep"]
+    assert outside == [base / "x.tar.gz"]
+    assert store.folders() == {}  # manifest.json of 3 bytes of "x" never makes a skill
