@@ -13,6 +13,7 @@ import typer
 
 if TYPE_CHECKING:
     from lfdc.dsl.graph import TaskGraph
+    from lfdc.skills_lib.registry import SkillRegistry
 
 
 def _load_checked(task_file: Path) -> TaskGraph:
@@ -27,12 +28,23 @@ def _load_checked(task_file: Path) -> TaskGraph:
     return doc.task
 
 
-def _require_skills(task: TaskGraph, task_file: Path) -> None:
-    """Every skill the task runs is in the library: else one line, before any work."""
-    from lfdc.runtime.executor import require_skills
-    from lfdc.skills_lib.registry import default_registry
+SkillsOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--skills", help="skill store (default: $LFDC_SKILLS, else the per-user data folder)"
+    ),
+]
 
-    require_skills(task, default_registry(), str(task_file))
+
+def _require_skills(task: TaskGraph, task_file: Path, skills_dir: Path | None) -> SkillRegistry:
+    """The apriori skills and the store's learned ones, holding every skill the task runs:
+    else one line naming the missing one, before any work."""
+    from lfdc.runtime.executor import require_skills
+    from lfdc.skills_lib.store import SkillStore, registry_with_store
+
+    registry = registry_with_store(SkillStore(skills_dir))
+    require_skills(task, registry, str(task_file))
+    return registry
 
 
 def run(
@@ -48,6 +60,7 @@ def run(
         Path | None, typer.Option("--record", help="write the overhead view to this .mp4")
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="no live progress line")] = False,
+    skills_dir: SkillsOption = None,
 ) -> None:
     """Run TASK once in the simulator and judge it; exit 1 if it fails."""
     from contextlib import nullcontext
@@ -62,7 +75,7 @@ def run(
     from lfdc.sim.scene import load_scene
 
     task = _load_checked(task_file)
-    _require_skills(task, task_file)
+    registry = _require_skills(task, task_file, skills_dir)
     if scene_file is not None:
         if robots is not None:
             raise LfdcError("--robots applies to random scenes; edit the scene file instead")
@@ -83,6 +96,7 @@ def run(
                 scene,
                 on_tick=progress,
                 on_step=recorder.on_step if recorder is not None else None,
+                registry=registry,
             )
         if recorder is not None:
             recorder.close()
@@ -119,6 +133,7 @@ def eval_(
     workers: Annotated[
         int | None, typer.Option("--workers", min=1, help="processes; default: one per core")
     ] = None,
+    skills_dir: SkillsOption = None,
 ) -> None:
     """Run TASK on many random scenes of its family, in parallel, and report the success rate."""
     from rich.console import Console
@@ -128,7 +143,7 @@ def eval_(
     from lfdc.runtime.evaluate import evaluate
 
     task = _load_checked(task_file)
-    _require_skills(task, task_file)
+    registry = _require_skills(task, task_file, skills_dir)
     console = Console()
     with Progress(console=Console(stderr=True), transient=True) as bar:
         job = bar.add_task(f"{task.task}: trials", total=trials)
@@ -140,6 +155,7 @@ def eval_(
             workers=workers,
             task_file=str(task_file),
             on_result=lambda _: bar.advance(job),
+            registry=registry,
         )
     table = Table(title=f"{task.task}: {report.successes}/{trials} succeeded")
     for column in ("trial", "scene seed", "robots", "outcome", "sim s", "reason"):

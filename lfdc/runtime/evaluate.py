@@ -22,6 +22,7 @@ from lfdc.dsl.graph import TaskGraph
 from lfdc.files import atomic_write_text
 from lfdc.runtime.trial import TrialResult, run_trial, task_family
 from lfdc.sim.generate import generate_scene
+from lfdc.skills_lib.registry import SkillRegistry
 
 SEED_DERIVATION = "trial i uses scene seed = seed + i"
 
@@ -77,13 +78,20 @@ class EvalReport:
         return Path(path)
 
 
-def _one(task: TaskGraph, family: str, seed: int, index: int, robots: int | None) -> TrialResult:
+def _one(
+    task: TaskGraph,
+    family: str,
+    seed: int,
+    index: int,
+    robots: int | None,
+    registry: SkillRegistry | None = None,
+) -> TrialResult:
     scene_seed = trial_seed(seed, index)
     try:
         scene = generate_scene(family, scene_seed, robots)
     except Exception as exc:  # a scene that cannot be generated is this trial's error
         return TrialResult(index, scene_seed, robots or 0, "error", f"scene: {exc}", 0.0, 0.0)
-    return run_trial(task, scene, index=index)
+    return run_trial(task, scene, index=index, registry=registry)
 
 
 def evaluate(
@@ -95,6 +103,7 @@ def evaluate(
     workers: int | None = None,
     task_file: str = "",
     on_result: Callable[[TrialResult], None] | None = None,
+    registry: SkillRegistry | None = None,
 ) -> EvalReport:
     """Run ``trials`` randomised trials of ``task`` on scenes of its family."""
     family = task_family(task).name
@@ -103,12 +112,14 @@ def evaluate(
     results: list[TrialResult] = []
     if n_workers == 1:
         for i in range(trials):
-            results.append(_one(task, family, seed, i, robots))
+            results.append(_one(task, family, seed, i, robots, registry))
             if on_result is not None:
                 on_result(results[-1])
     else:
         with ProcessPoolExecutor(max_workers=n_workers) as pool:
-            futures = [pool.submit(_one, task, family, seed, i, robots) for i in range(trials)]
+            futures = [
+                pool.submit(_one, task, family, seed, i, robots, registry) for i in range(trials)
+            ]
             for future in as_completed(futures):
                 results.append(future.result())
                 if on_result is not None:

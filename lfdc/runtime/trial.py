@@ -19,6 +19,7 @@ from lfdc.sim.families import FAMILIES, TaskFamily
 from lfdc.sim.scene import Scene
 from lfdc.sim.success import Verdict
 from lfdc.sim.world import World
+from lfdc.skills_lib.registry import SkillRegistry
 
 Outcome = Literal["success", "failure", "error"]
 
@@ -80,13 +81,19 @@ def run_trial(
     config: ExecutorConfig | None = None,
     on_tick: Callable[[Executor], None] | None = None,
     on_step: Callable[[World], None] | None = None,
+    registry: SkillRegistry | None = None,
 ) -> TrialResult:
-    """Run ``task`` once on ``scene`` and judge it; never raises for a failed run."""
+    """Run ``task`` once on ``scene`` and judge it; never raises for a failed run.
+
+    ``registry`` holds the skills it may run (default: the apriori skills only; a stored
+    learned skill comes from :func:`~lfdc.skills_lib.store.registry_with_store`)."""
     t0 = time.perf_counter()
     family = task_family(task)
     world = World(scene)
     try:
-        executor = Executor(task, world, config=config, on_tick=on_tick, on_step=on_step)
+        executor = Executor(
+            task, world, registry=registry, config=config, on_tick=on_tick, on_step=on_step
+        )
     except LfdcError as exc:  # binding or planning before the first tick
         return TrialResult(
             index, scene.seed, len(scene.robots), "error", str(exc), world.time_s,

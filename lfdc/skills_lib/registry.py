@@ -23,7 +23,6 @@ from lfdc.suggest import did_you_mean
 if TYPE_CHECKING:
     from lfdc.skills_lib.base import Skill
     from lfdc.skills_lib.manifest import SkillManifest, StoredSkill
-    from lfdc.skills_lib.store import SkillStore
 
 SKILL_REF = re.compile(r"^(?P<name>[a-z][a-z0-9_]*)@(?P<version>[0-9]+)$")
 
@@ -309,16 +308,3 @@ def learned_spec(skill: StoredSkill) -> SkillSpec:
         description=skill.manifest.description,
         metadata={"path": str(skill.path), "ref": skill.ref, "manifest": skill.manifest},
     )
-
-
-def registry_with_store(store: SkillStore, base: SkillRegistry | None = None) -> SkillRegistry:
-    """The apriori skills (or ``base``'s) plus every learned skill in ``store``.
-
-    Manifests are read, files are not hashed: the learned skill verifies its folder when it
-    loads (:func:`lfdc.skills_lib.manifest.verify_skill_folder`).
-    """
-    registry = SkillRegistry(base if base is not None else APRIORI_SKILLS)
-    for skill in store.list():
-        if skill.manifest.kind == "learned" and skill.ref not in registry:
-            registry.register(learned_spec(skill))
-    return registry

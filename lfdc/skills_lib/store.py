@@ -20,6 +20,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from lfdc.errors import UnknownSkillError
 from lfdc.skills_lib import archive
@@ -39,6 +40,10 @@ from lfdc.skills_lib.manifest import (
 )
 from lfdc.suggest import did_you_mean
 
+if TYPE_CHECKING:
+    from lfdc.skills_lib.registry import SkillRegistry
+
+
 __all__ = [
     "ENV_VAR",
     "ReadOnlySkillError",
@@ -49,6 +54,7 @@ __all__ = [
     "SkillStoreError",
     "StoredSkill",
     "default_root",
+    "registry_with_store",
 ]
 
 ENV_VAR = "LFDC_SKILLS"
@@ -390,3 +396,18 @@ class _Staging:
 
     def __exit__(self, *exc: object) -> None:
         shutil.rmtree(self.path, ignore_errors=True)
+
+
+def registry_with_store(store: SkillStore, base: SkillRegistry | None = None) -> SkillRegistry:
+    """The apriori skills (or ``base``'s) plus every learned skill in ``store``.
+
+    Manifests are read, files are not hashed: the learned skill verifies its folder when it
+    loads (:func:`lfdc.skills_lib.manifest.verify_skill_folder`).
+    """
+    from lfdc.skills_lib.registry import APRIORI_SKILLS, SkillRegistry, learned_spec
+
+    registry = SkillRegistry(base if base is not None else APRIORI_SKILLS)
+    for skill in store.list():
+        if skill.manifest.kind == "learned" and skill.ref not in registry:
+            registry.register(learned_spec(skill))
+    return registry

@@ -25,7 +25,7 @@ from lfdc.skills_lib.manifest import (
     SpaceSpec,
     sha256_file,
 )
-from lfdc.skills_lib.registry import APRIORI_SKILLS, LEARNED_ENTRY_POINT, registry_with_store
+from lfdc.skills_lib.registry import APRIORI_SKILLS, LEARNED_ENTRY_POINT
 from lfdc.skills_lib.store import (
     STALE_WORK_FOLDER_S,
     ReadOnlySkillError,
@@ -34,6 +34,7 @@ from lfdc.skills_lib.store import (
     SkillStore,
     SkillStoreError,
     default_root,
+    registry_with_store,
 )
 
 SHIPPED = [*(spec.id for spec in APRIORI_SKILLS), "segment_skills@7"]

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from lfdc.sim.families.registry import SceneParts
-from lfdc.sim.generate import COLOURS, Placer, robots_in
+from lfdc.sim.placement import COLOURS, Placer, robots_in
 from lfdc.sim.scene import ObjectSpec, ZoneSpec
 
 

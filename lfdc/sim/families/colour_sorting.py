@@ -15,7 +15,7 @@ import numpy as np
 
 from lfdc.sim.demonstrators.base import IDLE, Demonstrator, Program
 from lfdc.sim.families.registry import SceneParts, TaskFamily
-from lfdc.sim.generate import COLOURS, Placer, robots_in
+from lfdc.sim.placement import COLOURS, Placer, robots_in
 from lfdc.sim.scene import ObjectSpec, ZoneSpec
 from lfdc.sim.success import Rollout, Verdict, all_sorted
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from lfdc.sim.demonstrators.base import IDLE, Demonstrator, Program, angle_of
 from lfdc.sim.families.registry import SceneParts, TaskFamily
-from lfdc.sim.generate import COLOURS, Placer, random_heading, robots_in
+from lfdc.sim.placement import COLOURS, Placer, random_heading, robots_in
 from lfdc.sim.scene import ObjectSpec, ZoneSpec
 from lfdc.sim.success import (
     RING_GAP_TOL_RAD,

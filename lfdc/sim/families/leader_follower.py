@@ -17,7 +17,7 @@ import numpy as np
 from lfdc.sim.demonstrators.base import Demonstrator, Program
 from lfdc.sim.demonstrators.teleop import unit
 from lfdc.sim.families.registry import SceneParts, TaskFamily
-from lfdc.sim.generate import COLOURS, Placer, robots_in
+from lfdc.sim.placement import COLOURS, Placer, robots_in
 from lfdc.sim.scene import CirclePath, LeaderPath, ObjectSpec, ZoneSpec
 from lfdc.sim.success import (
     LINE_HOLD_S,

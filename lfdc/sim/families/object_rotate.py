@@ -16,7 +16,7 @@ from lfdc.angles import wrap_angle
 from lfdc.sim.demonstrators.base import Demonstrator, Program
 from lfdc.sim.families.boxes import box_scene
 from lfdc.sim.families.registry import SceneParts, TaskFamily
-from lfdc.sim.generate import Placer
+from lfdc.sim.placement import Placer
 from lfdc.sim.success import TURN_TOL_RAD, Rollout, Verdict, object_turned
 
 

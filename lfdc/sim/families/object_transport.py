@@ -15,7 +15,7 @@ from lfdc.sim.demonstrators.base import Demonstrator, Program
 from lfdc.sim.demonstrators.teleop import unit
 from lfdc.sim.families.boxes import box_scene
 from lfdc.sim.families.registry import SceneParts, TaskFamily
-from lfdc.sim.generate import Placer
+from lfdc.sim.placement import Placer
 from lfdc.sim.success import OBJECT_AT_TOL_M, Rollout, Verdict, object_at
 
 

@@ -20,8 +20,8 @@ if TYPE_CHECKING:
     import numpy as np
 
     from lfdc.sim.demonstrators.base import Demonstrator
-    from lfdc.sim.generate import Placer
-    from lfdc.sim.scene import ObjectSpec, RobotSpec, ZoneSpec
+    from lfdc.sim.placement import Placer
+    from lfdc.sim.scene import ObjectSpec, RobotSpec, Scene, ZoneSpec
     from lfdc.sim.success import Rollout, Verdict
 
 SceneParts = tuple["list[RobotSpec]", "list[ObjectSpec]", "list[ZoneSpec]"]
@@ -60,6 +60,41 @@ class TaskFamily:
     check_params: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
     reference_kind: str | None = None
     description: str = ""
+
+    def generate_scene(self, seed: int, robots: int | None = None) -> Scene:
+        """A random scene of this family; the same (seed, robots) gives the same scene.
+
+        Everything is drawn from one generator seeded with ``(seed, seed_index)``; the
+        family draws its bodies, and the scene passes the same checks as a scene file.
+        """
+        import numpy as np
+
+        from lfdc.sim.placement import CORNER_CLEARANCE_M, Placer, default_camera
+        from lfdc.sim.scene import MAX_ROBOTS, Scene, TableSpec, check_scene
+
+        n = robots if robots is not None else self.default_robots
+        most = min(self.max_robots, MAX_ROBOTS)
+        if not 1 <= n <= most:
+            raise LfdcError(f"{self.name} scenes take 1..{most} robots on this table, got {n}")
+        rng = np.random.default_rng([seed, self.seed_index])
+        table = TableSpec()
+        placer = Placer(rng, table)
+        inset, radius = CORNER_CLEARANCE_M
+        for cx in (inset, table.width_m - inset):
+            for cy in (inset, table.height_m - inset):
+                placer.reserve(cx, cy, radius)
+        robot_specs, objects, zones = self.generate(rng, placer, n, seed)
+        scene = Scene(
+            task=self.name,
+            seed=seed,
+            table=table,
+            camera=default_camera(seed),
+            robots=robot_specs,
+            objects=objects,
+            zones=zones,
+        )
+        check_scene(scene, None, f"<generated {self.name} seed {seed}>")
+        return scene
 
     def judge(self, rollout: Rollout, **params: Any) -> Verdict:
         """Judge a recorded rollout of this family (see :mod:`lfdc.sim.success`)."""
