@@ -28,12 +28,24 @@ def compile(
     name: Annotated[
         str | None, typer.Option("--name", help="task name (default: inferred)")
     ] = None,
+    skills_dir: Annotated[
+        Path | None,
+        typer.Option(
+            "--skills",
+            help="skill store whose skills the task may reuse (default: $LFDC_SKILLS, else "
+            "the per-user data folder)",
+        ),
+    ] = None,
 ) -> None:
     """Compile a demonstration video into a task file."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from lfdc.compiler.compile import compile_video
+    from lfdc.skills_lib.store import SkillStore, registry_with_store
 
+    registry = registry_with_store(
+        SkillStore(skills_dir)
+    )  # stored skills are reused, not relearned
     prof = None
     if profile is not None:
         from lfdc.compiler.vision.profile import load_camera_profile
@@ -51,7 +63,7 @@ def compile(
         def progress(done: int, total: int) -> None:
             bar.update(job, completed=done, total=total or None)
 
-        result = compile_video(video, profile=prof, progress=progress, name=name)
+        result = compile_video(video, profile=prof, progress=progress, name=name, registry=registry)
     result.save(output)
     if tracks_out is not None:
         result.tracks.save(tracks_out)

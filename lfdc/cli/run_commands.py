@@ -39,7 +39,7 @@ SkillsOption = Annotated[
 def _require_skills(task: TaskGraph, task_file: Path, skills_dir: Path | None) -> SkillRegistry:
     """The apriori skills and the store's learned ones, holding every skill the task runs:
     else one line naming the missing one, before any work."""
-    from lfdc.runtime.executor import require_skills
+    from lfdc.runtime.preflight import require_skills
     from lfdc.skills_lib.store import SkillStore, registry_with_store
 
     registry = registry_with_store(SkillStore(skills_dir))

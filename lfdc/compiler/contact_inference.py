@@ -45,6 +45,14 @@ def _cycles(segs: list[RobotSegment]) -> list[list[RobotSegment]]:
     return out
 
 
+def library_skill(label: str, registry: SkillRegistry) -> str:
+    """The skill a label runs: the newest in the library under that name (a stored transport
+    skill serves every task that pushes), or version 1, to be learned, when there is none."""
+    if any(spec.name == label for spec in registry):
+        return registry.latest(label).id
+    return f"{label}@1"
+
+
 def infer_contact(
     b: TaskBuilder,
     entities: ent.Entities,
@@ -134,7 +142,7 @@ def infer_contact(
                     if twin is not None:
                         frames = [min(frames[0], twin.start), max(frames[1], twin.end)]
                 label = s.label
-                skill = f"{label}@1"
+                skill = library_skill(label, registry)
                 if label == "approach":
                     goal = goals.ContactGoal(
                         object=obj,

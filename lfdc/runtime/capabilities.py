@@ -8,7 +8,15 @@ declaration against the goal resolvers the executor really has.
 from __future__ import annotations
 
 EXECUTABLE_GOAL_TYPES: frozenset[str] = frozenset(
-    {"formation_ring", "formation_line", "relative_pose", "clearance", "contact", "object_pose"}
+    {
+        "formation_ring",
+        "formation_line",
+        "relative_pose",
+        "clearance",
+        "contact",
+        "object_pose",
+        "zone_by_attribute",
+    }
 )
 
 __all__ = ["EXECUTABLE_GOAL_TYPES"]

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from lfdc.angles import wrap_angle
-from lfdc.dsl.goals import ContactGoal, ObjectPoseGoal
+from lfdc.dsl.goals import ContactGoal, ObjectPoseGoal, ZoneByAttributeGoal
 from lfdc.dsl.graph import Segment
 from lfdc.errors import PlanError
 from lfdc.robot import DEFAULT_ROBOT
@@ -77,12 +77,10 @@ class ContactResolver(GoalResolver):
             raise PlanError(f"segment '{self.segment.id}': a push contact needs 'toward' (a zone)")
         zones = self.binding.zones.get(toward)
         if zones:
-            if len(zones) > 1:
-                raise PlanError(
-                    f"segment '{self.segment.id}': '{toward}' stands for {len(zones)} zones; "
-                    "a contact can head for one"
-                )
-            return np.asarray(view.zone_centres[zones[0]], dtype=float)
+            zone = (
+                zones[0] if len(zones) == 1 else self.zone_of_colour(view, self.goal.object, toward)
+            )
+            return np.asarray(view.zone_centres[zone], dtype=float)
         return self.object_pose(view, toward)[:2]
 
     def plan(self, view: WorldView) -> ContactPlan:
@@ -220,7 +218,7 @@ class ObjectPoseResolver(GoalResolver):
             "object_goal_xy": xy,
             "object_goal_theta": theta,
             "position_tolerance_m": self.goal.position_tolerance_m,
-            "rotation_tolerance_rad": self.goal.rotation_tolerance_rad,
+            "rotation_tolerance_rad": getattr(self.goal, "rotation_tolerance_rad", None),
             "table_size": view.table_size,
         }
         self.targets = {
@@ -246,9 +244,27 @@ class ObjectPoseResolver(GoalResolver):
 
     def holds(self, view: WorldView) -> bool:
         distance, turn = self.object_errors(view)
+        rotation = getattr(self.goal, "rotation_rad", None)
         return distance <= self.goal.position_tolerance_m and (
-            self.goal.rotation_rad is None or turn <= self.goal.rotation_tolerance_rad
+            rotation is None or turn <= self.goal.rotation_tolerance_rad  # type: ignore[union-attr]
         )
+
+
+class ZoneByAttributeResolver(ObjectPoseResolver):
+    """``zone_by_attribute``: into the zone (of the goal's ``zones``) of the object's colour."""
+
+    goal: ZoneByAttributeGoal  # type: ignore[assignment]
+
+    def _object_goal(self, view: WorldView) -> tuple[np.ndarray, float | None]:
+        if "object_goal" not in self.memory:
+            goal = self.goal
+            if goal.attribute != "colour":
+                raise PlanError(
+                    f"segment '{self.segment.id}': zones have a colour, not a {goal.attribute}"
+                )
+            zone = self.zone_of_colour(view, goal.object, goal.zones)
+            self.memory["object_goal"] = (np.asarray(view.zone_centres[zone], dtype=float), None)
+        return self.memory["object_goal"]  # type: ignore[no-any-return]
 
 
 def zone_centres(zones: Mapping[str, Any]) -> dict[str, np.ndarray]:
@@ -256,4 +272,10 @@ def zone_centres(zones: Mapping[str, Any]) -> dict[str, np.ndarray]:
     return {zid: np.array([z.x, z.y]) for zid, z in zones.items()}
 
 
-__all__ = ["ContactResolver", "ObjectPoseResolver", "spread", "zone_centres"]
+__all__ = [
+    "ContactResolver",
+    "ObjectPoseResolver",
+    "ZoneByAttributeResolver",
+    "spread",
+    "zone_centres",
+]

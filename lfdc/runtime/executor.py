@@ -29,11 +29,12 @@ import numpy as np
 from lfdc.dsl.checks import order_graph
 from lfdc.dsl.goals import goal_references
 from lfdc.dsl.graph import Keypoint, Segment, TaskGraph
-from lfdc.errors import LfdcError, UnknownSkillError
+from lfdc.errors import LfdcError
 from lfdc.runtime.avoidance import give_way
 from lfdc.runtime.binding import Binding, bind
 from lfdc.runtime.contact_goals import zone_centres
 from lfdc.runtime.goals import WorldView
+from lfdc.runtime.preflight import require_skills
 from lfdc.runtime.resolvers import make_resolver
 from lfdc.runtime.segments import (
     ExecutionResult,
@@ -51,25 +52,8 @@ from lfdc.skills_lib.base import Observation, Status
 from lfdc.skills_lib.drive import DriveLimits
 from lfdc.skills_lib.registry import SkillRegistry, default_registry
 
-
-class UnlearnedSkillError(UnknownSkillError):
-    """A skill the task lists under ``learn:`` is not in the library yet."""
-
-
-def require_skills(task: TaskGraph, registry: SkillRegistry, task_file: str = "TASK.yaml") -> None:
-    """Refuse, before tick 0, a task whose skills are not all in ``registry``: one line naming
-    the first missing skill and, for a skill to learn, the command that learns it."""
-    to_learn = {spec.skill for spec in task.learn}
-    for seg in task.segments:
-        if seg.skill in registry:
-            continue
-        if seg.skill in to_learn:
-            name = seg.skill.split("@", 1)[0]
-            raise UnlearnedSkillError(
-                f"skill '{seg.skill}' (segment '{seg.id}') is not learned yet: run "
-                f"'lfdc learn {task_file} --demos DIR --skill {name}'"
-            )
-        registry.get(seg.skill)  # raises UnknownSkillError with a did-you-mean
+# Goals that put an object somewhere: an object already there is left alone.
+PLACING_GOAL_TYPES = frozenset({"object_pose", "zone_by_attribute"})
 
 
 class Executor:
@@ -114,6 +98,7 @@ class Executor:
                     self.sync[sid] = group
         self.objects = {o.id: o for o in world.scene.objects}
         self.zone_centres = zone_centres({z.id: z for z in world.scene.zones})
+        self.zone_colours = {z.id: z.colour for z in world.scene.zones}
         self.table_size = (world.scene.table.width_m, world.scene.table.height_m)
         self.robot_index = {r: i for i, r in enumerate(world.robot_ids)}
         self.tracker = ObjectTracker(
@@ -123,6 +108,7 @@ class Executor:
         self.object_hist: list[np.ndarray] = []
         self.ticks = 0
         self._contact_since: dict[frozenset[str], float] = {}
+        self._placed: dict[str, bool] = {}  # object entity -> already in place at its turn
 
     def _holds(self, segment: Segment) -> bool:
         end = self.keypoints.get(segment.end)
@@ -145,8 +131,9 @@ class Executor:
         objects = {oid: op[oid] for oid in w.object_ids if visible[oid]}
         trails = self.tracker.trails()
         view = WorldView(
-            now, robots, objects, self.objects, self.table_size, trails, self.zone_centres
-        )
+            now, robots, objects, self.objects, self.table_size, trails, self.zone_centres,
+            self.zone_colours,
+        )  # fmt: skip
         vel = w.robot_velocities()
         prox = w.proximity()
         obs = Observation(
@@ -193,6 +180,34 @@ class Executor:
             run.runner = SkillRunner(self.registry.make(seg.skill, limits=self.limits), seg.id)
         run.runner.start(run.robots, targets)
         run.state = SegmentState.RUNNING
+
+    def _left_alone(self, run: SegmentRun, view: WorldView) -> str | None:
+        """Why ``run`` is skipped: an object it is about was already where the task puts it
+        when the first segment about it came up (sorting leaves a sorted object alone)."""
+        for _, ref in goal_references(run.segment.goal):
+            if ref not in self.binding.objects:
+                continue
+            if ref not in self._placed:
+                self._placed[ref] = self._placed_now(ref, view)
+            if self._placed[ref]:
+                return f"left alone: '{ref}' is already where the task puts it"
+        return None
+
+    def _placed_now(self, entity: str, view: WorldView) -> bool:
+        """Whether ``entity``'s placing goal (object pose, zone by attribute) holds now,
+        before any segment about it ran."""
+        placing = [
+            s
+            for s in self.task.segments
+            if s.goal.type in PLACING_GOAL_TYPES and getattr(s.goal, "object", None) == entity
+        ]
+        if not placing or any(self.runs[s.id].state is not SegmentState.WAITING for s in placing):
+            return False
+        seg = placing[0]
+        try:
+            return make_resolver(seg, self.runs[seg.id].robots, self.binding).holds(view)
+        except LfdcError:
+            return False
 
     def _fail(self, run: SegmentRun, reason: str, view: WorldView) -> None:
         if run.runner is not None:
@@ -356,6 +371,10 @@ class Executor:
                 }:
                     continue
                 run.started_s = view.time_s
+                alone = self._left_alone(run, view)
+                if alone is not None:
+                    run.state, run.ended_s, run.reason = SegmentState.DONE, view.time_s, alone
+                    continue
                 try:
                     self._begin_attempt(run, view)
                 except LfdcError as exc:
@@ -449,6 +468,4 @@ __all__ = [
     "SegmentReport",
     "SegmentRun",
     "SegmentState",
-    "UnlearnedSkillError",
-    "require_skills",
 ]

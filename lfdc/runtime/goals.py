@@ -58,7 +58,7 @@ class WorldView:
 
     ``object_poses`` holds only objects on the table (an intruder before it appears is
     absent); ``trails`` the recent track (K,2) of every object that moves by itself;
-    ``zone_centres`` each scene zone's centre.
+    ``zone_centres`` and ``zone_colours`` each scene zone's centre and colour.
     """
 
     time_s: float
@@ -68,6 +68,7 @@ class WorldView:
     table_size: tuple[float, float]
     trails: Mapping[str, np.ndarray] = field(default_factory=dict)
     zone_centres: Mapping[str, np.ndarray] = field(default_factory=dict)
+    zone_colours: Mapping[str, str] = field(default_factory=dict)
 
 
 class GoalResolver(ABC):
@@ -106,6 +107,18 @@ class GoalResolver(ABC):
         if oid not in view.object_poses:
             raise PlanError(f"segment '{self.segment.id}': object '{oid}' is not on the table")
         return np.asarray(view.object_poses[oid], dtype=float)
+
+    def zone_of_colour(self, view: WorldView, entity: str, zones_entity: str) -> str:
+        """The scene zone, among those ``zones_entity`` stands for, of the object's colour."""
+        colour = view.objects[self.scene_object(entity)].colour
+        zones = self.binding.zones.get(zones_entity, ())
+        match = [z for z in zones if view.zone_colours.get(z) == colour]
+        if not match:
+            raise PlanError(
+                f"segment '{self.segment.id}': no zone of '{zones_entity}' is {colour}, the "
+                f"colour of '{entity}'"
+            )
+        return match[0]
 
     def obstacles(self, view: WorldView) -> list[Obstacle]:
         """Every object on the table, as something an approach path must go around."""

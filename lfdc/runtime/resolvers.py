@@ -12,7 +12,11 @@ from typing import Any
 from lfdc.dsl.graph import Segment
 from lfdc.errors import PlanError
 from lfdc.runtime.binding import Binding
-from lfdc.runtime.contact_goals import ContactResolver, ObjectPoseResolver
+from lfdc.runtime.contact_goals import (
+    ContactResolver,
+    ObjectPoseResolver,
+    ZoneByAttributeResolver,
+)
 from lfdc.runtime.goals import (
     ClearanceResolver,
     GoalResolver,
@@ -28,6 +32,7 @@ RESOLVERS: dict[str, type[GoalResolver]] = {
     "clearance": ClearanceResolver,
     "contact": ContactResolver,
     "object_pose": ObjectPoseResolver,
+    "zone_by_attribute": ZoneByAttributeResolver,
 }
 
 

@@ -12,21 +12,10 @@ from lfdc.errors import TaskFileError
 EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples").glob("*.yaml"))
 
 
-# Goal types the runtime cannot execute yet: validate says so where a file uses them.
-NOT_EXECUTABLE_YET = {"colour_sorting": "zone_by_attribute"}
-
-
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
-def test_examples_validate_clean_but_for_what_the_runtime_cannot_execute(path: Path) -> None:
+def test_examples_validate_clean(path: Path) -> None:
     doc = load_task(path)
-    problems = doc.problems()
-    missing = NOT_EXECUTABLE_YET.get(path.stem)
-    if missing is None:
-        assert problems == []
-    else:
-        uses = [i for i, s in enumerate(doc.task.segments) if s.goal.type == missing]
-        assert [p.field for p in problems] == [f"segments[{i}].goal" for i in uses]
-        assert all(f"cannot execute '{missing}' goals yet" in p.message for p in problems)
+    assert doc.problems() == []
     assert path.read_text().startswith("# " + SCHEMA_COMMENT_PREFIX)
 
 
@@ -87,3 +76,16 @@ def test_segment_comments_are_written(tmp_path: Path) -> None:
     out = save_task(task, tmp_path / "t.yaml", segment_comments={seg: "drive to the ring"})
     assert "# drive to the ring" in out.read_text()
     assert load_task(out).task == task
+
+
+def test_a_goal_the_runtime_cannot_execute_is_a_located_problem(monkeypatch, tmp_path) -> None:
+    import lfdc.runtime.capabilities as capabilities
+
+    monkeypatch.setattr(
+        capabilities, "EXECUTABLE_GOAL_TYPES", capabilities.EXECUTABLE_GOAL_TYPES - {"contact"}
+    )
+    path = EXAMPLES[-1]  # object_transport.yaml
+    problems = load_task(path).problems()
+    assert [p.field for p in problems] == ["segments[0].goal", "segments[1].goal"]
+    assert all("the runtime cannot execute 'contact' goals yet" in p.message for p in problems)
+    assert problems[0].line == 53
