@@ -9,11 +9,19 @@ import numpy as np
 
 
 @overload
-def wrap_angle(angle: float) -> float: ...
+def wrap_angle(angle: float, *, shift_first: bool = False) -> float: ...
 @overload
-def wrap_angle(angle: np.ndarray) -> np.ndarray: ...
-def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
-    """Wrap radians to (-pi, pi]; a Python float stays a float (the physics loop's fast path)."""
+def wrap_angle(angle: np.ndarray, *, shift_first: bool = False) -> np.ndarray: ...
+def wrap_angle(angle: float | np.ndarray, *, shift_first: bool = False) -> float | np.ndarray:
+    """Wrap radians to (-pi, pi]; a Python float stays a float (the physics loop's fast path).
+
+    ``shift_first``: compute ``(a + pi) mod 2 pi - pi`` (``-pi`` read as ``pi``), the
+    arithmetic the tracker's saved tracks were made with; same range, but the last bit
+    differs from the default's for about one angle in four, so tracks keep it.
+    """
+    if shift_first:
+        w = np.mod(np.asarray(angle, dtype=np.float64) + math.pi, 2 * math.pi) - math.pi
+        return np.where(w == -math.pi, math.pi, w)
     if isinstance(angle, float | int):
         w = math.fmod(angle + math.pi, 2 * math.pi)
         if w <= 0:

@@ -12,6 +12,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import lfdc
 from lfdc.compiler import classifier as clf
@@ -26,6 +27,9 @@ from lfdc.dsl.header import CompileSettings, SourceDemo
 from lfdc.dsl.taskfile import save_task, semantic_diagnostics
 from lfdc.errors import CompileError, TaskFileError
 from lfdc.skills_lib.registry import SkillRegistry, default_registry
+
+if TYPE_CHECKING:
+    from lfdc.compiler.vision.profile import CameraProfile
 
 Progress = Callable[[int, int], None]
 
@@ -126,7 +130,7 @@ def compile_tracks(
 def compile_video(
     video: str | os.PathLike[str],
     *,
-    profile: object | None = None,
+    profile: CameraProfile | None = None,
     settings: CompileSettings | None = None,
     classifier: clf.SegmentClassifier | None = None,
     registry: SkillRegistry | None = None,
@@ -135,8 +139,12 @@ def compile_video(
 ) -> CompileResult:
     """Compile a demonstration video into a task graph (reads pixels only)."""
     from lfdc.compiler.vision.pipeline import track_video
+    from lfdc.compiler.vision.profile import CameraProfile, default_profile
 
-    tracks = track_video(video, profile, progress=progress)  # type: ignore[arg-type]
+    prof = profile if isinstance(profile, CameraProfile) else default_profile()
+    tracks = track_video(video, prof, progress=progress)
+    if settings is None:  # the profile says how big its robots are
+        settings = CompileSettings(robot_size_m=prof.robots.body_size_m)
     return compile_tracks(
         tracks, video=video, settings=settings, classifier=classifier, registry=registry, name=name
     )

@@ -313,13 +313,14 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     rspeed = np.zeros((t, n_r))
     rfwd = np.zeros((t, n_r))
     rmoving = np.zeros((t, n_r), dtype=bool)
+    half = settings.velocity_half_window_frames
     for j in range(n_r):
-        xs, ys = smooth(rx[:, j], 3), smooth(ry[:, j], 3)
+        xs, ys = smooth(rx[:, j], half), smooth(ry[:, j], half)
         vx, vy = np.gradient(xs) * fps, np.gradient(ys) * fps
         rvel[:, j, 0], rvel[:, j, 1] = vx, vy
         rspeed[:, j] = np.hypot(vx, vy)
         rfwd[:, j] = vx * np.cos(rth[:, j]) + vy * np.sin(rth[:, j])
-        turning = np.abs(np.gradient(smooth(rth[:, j], 3))) * fps > 0.5
+        turning = np.abs(np.gradient(smooth(rth[:, j], half))) * fps > settings.robot_turning_rad_s
         on = (rspeed[:, j] > settings.motion_speed_mps) | turning
         rmoving[:, j] = debounce(on, min_frames)
 
@@ -368,7 +369,9 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         # moves whatever is near (a leader drives itself).
         gaps = np.where(np.isfinite(gap[:, :, k]), gap[:, :, k], np.inf)
         pushed = gaps.min(axis=1, initial=np.inf) < PUSH_REACH_M
-        slow = (v > settings.motion_speed_mps / 2) | (spin > TURNING_RAD_S)
+        slow = (v > settings.motion_speed_mps * settings.pushed_speed_ratio) | (
+            spin > TURNING_RAD_S
+        )
         moving = debounce(
             ((slow & pushed) | (v > settings.motion_speed_mps)) & ovis[:, k], min_frames
         )
@@ -388,7 +391,8 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     on_at, off_at = settings.contact_distance_m, settings.contact_release_m
     contact = np.zeros_like(gap, dtype=bool)
     near = np.zeros_like(gap, dtype=bool)
-    near_m = 0.04  # the approach zone: pre-contact points sit ~2.5 cm off the surface
+    # The approach zone: pre-contact points sit ~2.5 cm off the surface.
+    near_m, near_off = settings.near_distance_m, settings.near_distance_m + settings.near_release_m
     for j in range(n_r):
         for k in range(n_o):
             g = gap[:, j, k]
@@ -396,7 +400,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
                 debounce(hysteresis(g, on_at, off_at), min_frames), hidden[k]
             )
             contact[:, j, k] = hold_through(contact[:, j, k], held[k] | robot_held[j], only=True)
-            near[:, j, k] = debounce(hysteresis(g, near_m, near_m + 0.01), min_frames)
+            near[:, j, k] = debounce(hysteresis(g, near_m, near_off), min_frames)
             contact[:, j, k] &= ~unseen_yet[j]
             near[:, j, k] &= ~unseen_yet[j]
 
@@ -405,7 +409,7 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     for a in range(n_r):
         for b in range(a + 1, n_r):
             d = np.hypot(rx[:, a] - rx[:, b], ry[:, a] - ry[:, b])
-            m = debounce(hysteresis(d, prox, prox * 1.2), min_frames)
+            m = debounce(hysteresis(d, prox, prox * settings.proximity_release_ratio), min_frames)
             m = hold_through(m, robot_held[a] | robot_held[b], only=True)
             m &= ~(unseen_yet[a] | unseen_yet[b])
             robot_near[:, a, b] = robot_near[:, b, a] = m

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import io
 import json
-import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Literal
@@ -298,12 +297,6 @@ class Tracks:
             )
         except (KeyError, ValueError, TypeError) as exc:
             raise FileFormatError([f"{p}: damaged tracks archive: {exc}"]) from None
-
-
-def wrap_angle(a: np.ndarray | float) -> np.ndarray:
-    """Angles wrapped to (-pi, pi]."""
-    w = np.mod(np.asarray(a, dtype=np.float64) + math.pi, 2 * math.pi) - math.pi
-    return np.where(w == -math.pi, math.pi, w)
 
 
 def lead_in_frames(fps: float) -> int:

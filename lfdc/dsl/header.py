@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import Field
 
 from lfdc.dsl.vocab import StrictModel
+from lfdc.robot import DEFAULT_ROBOT
 
 Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
@@ -25,7 +26,11 @@ class CompileSettings(StrictModel):
     """Thresholds the compiler used, kept so a compile can be reproduced and explained."""
 
     lfdc_version: str = "0.1.0"
-    robot_size_m: float = Field(default=0.04, gt=0, description="side of a robot's square body")
+    robot_size_m: float = Field(
+        default=DEFAULT_ROBOT.size_m,
+        gt=0,
+        description="side of a robot's square body (the camera profile's robots.body_size_m)",
+    )
     contact_distance_m: float = Field(
         default=0.0015, ge=0, description="a gap below this starts a contact (about a pixel)"
     )
@@ -35,4 +40,22 @@ class CompileSettings(StrictModel):
     proximity_distance_m: float = Field(default=0.08, gt=0)
     motion_speed_mps: float = Field(default=0.01, gt=0)
     min_event_frames: int = Field(default=4, ge=1)
+    velocity_half_window_frames: int = Field(
+        default=3, ge=0, description="a robot's velocity: positions averaged over 2n+1 frames"
+    )
+    robot_turning_rad_s: float = Field(
+        default=0.5, gt=0, description="a robot turning faster than this is moving"
+    )
+    near_distance_m: float = Field(
+        default=0.04, gt=0, description="a gap below this is the approach zone of an object"
+    )
+    near_release_m: float = Field(
+        default=0.01, ge=0, description="the approach zone is left this far past its edge"
+    )
+    proximity_release_ratio: float = Field(
+        default=1.2, ge=1, description="two robots stop being near past this times the distance"
+    )
+    pushed_speed_ratio: float = Field(
+        default=0.5, gt=0, description="with a robot by it, this share of the motion speed moves"
+    )
     classifier: str | None = Field(default=None, description="segment classifier name@version")

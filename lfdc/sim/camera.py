@@ -17,6 +17,7 @@ import math
 import cv2
 import numpy as np
 
+from lfdc.markers import aruco_dictionary
 from lfdc.raster import fill_polygon
 from lfdc.sim.scene import (
     CORNER_MARKER_IDS,
@@ -42,11 +43,6 @@ ZONE_BORDER_M = 0.004
 _NOISE_BANK = 4
 _NOISE_PAD = 32
 Box = tuple[int, int, int, int]  # x0, y0, x1, y1 pixel bounds (exclusive ends)
-
-
-def aruco_dictionary(name: str) -> cv2.aruco.Dictionary:
-    """The predefined OpenCV ArUco dictionary called ``name`` (e.g. ``DICT_4X4_50``)."""
-    return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
 
 
 def top_view_homography(table: TableSpec, size: tuple[int, int], margin_px: float) -> np.ndarray:

@@ -12,7 +12,7 @@ import pytest
 from lfdc.compiler.vision import default_profile, track_video
 from lfdc.compiler.vision.filters import bridge_gaps
 from lfdc.compiler.vision.occluders import OccluderMap
-from lfdc.compiler.vision.profile import OccluderSpec
+from lfdc.compiler.vision.profile import OccluderSpec, TrackingSpec
 from lfdc.compiler.vision.synthetic import (
     Effects,
     Renderer,
@@ -212,13 +212,13 @@ def test_an_object_seen_by_turns_is_one_track_and_two_objects_are_two() -> None:
     # (whole) at frame 60. Both tracks span frames 0-99.
     box = {f: (0.30, 0.30, 20 <= f < 60) for f in range(100)}
     piece = {f: (0.34, 0.30, False) for f in range(20, 60)}
-    (one,) = _rejoin([_track(box), _track(piece)], 0.06)
+    (one,) = _rejoin([_track(box), _track(piece)], TrackingSpec(gate_m=0.06))
     assert sorted(one.rows) == list(range(100))
     assert not any(partial for *_, partial in one.rows.values())  # whole beats partial
     assert one.rows[40][0] == 0.34
     # A second box of the colour, seen whole beside the first at the same time.
     other = {f: (0.34, 0.30, False) for f in range(15, 60)}
-    assert len(_rejoin([_track(box), _track(other)], 0.06)) == 2
+    assert len(_rejoin([_track(box), _track(other)], TrackingSpec(gate_m=0.06))) == 2
 
 
 def test_small_sightings_are_judged_against_the_nearest_ones() -> None:
@@ -234,7 +234,7 @@ def test_small_sightings_are_judged_against_the_nearest_ones() -> None:
     # occluder map missed slides off it.
     for f, share in enumerate((0.2, 0.35, 0.5, 0.6, 0.7, 0.8)):
         t.row_area[f] = share * 0.84 * 0.0064
-    _flag_small_sightings(t, 0.85, None)
+    _flag_small_sightings(t, TrackingSpec(partial_area_ratio=0.85), None)
     assert [f for f, row in t.rows.items() if row[3]] == [0, 1, 2, 3, 4, 5, 450]
 
 

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lfdc.compiler.tracks import FrameQuality, ObjectTrack, RobotTrack, Tracks, wrap_angle
+from lfdc.angles import wrap_angle
+from lfdc.compiler.tracks import FrameQuality, ObjectTrack, RobotTrack, Tracks
 from lfdc.errors import FileFormatError
 
 
@@ -114,6 +115,10 @@ def test_damaged_or_foreign_file(tmp_path: Path) -> None:
         Tracks.load(tmp_path / "missing.npz")
 
 
-def test_wrap_angle_range() -> None:
-    w = wrap_angle(np.array([-np.pi, np.pi, 3 * np.pi, 0.1]))
+@pytest.mark.parametrize("shift_first", [False, True])
+def test_wrap_angle_range(shift_first: bool) -> None:
+    w = wrap_angle(np.array([-np.pi, np.pi, 3 * np.pi, 0.1]), shift_first=shift_first)
     assert np.all(w > -np.pi) and np.all(w <= np.pi)
+    angles = np.random.default_rng(0).normal(0.0, 10.0, 1000)
+    other = wrap_angle(angles, shift_first=not shift_first)
+    np.testing.assert_allclose(wrap_angle(angles, shift_first=shift_first), other, atol=1e-14)

@@ -74,10 +74,10 @@ def test_a_new_colour_and_a_lab_profile(tmp_path: Path) -> None:
 
 
 def test_unknown_dictionary_is_a_vision_error() -> None:
-    from lfdc.compiler.vision.aruco import load_dictionary
+    from lfdc.markers import aruco_dictionary
 
     with pytest.raises(VisionError, match="DICT_9X9"):
-        load_dictionary("DICT_9X9_1")
+        aruco_dictionary("DICT_9X9_1")
 
 
 def test_calibration_file_roundtrip(tmp_path: Path) -> None:

@@ -251,6 +251,10 @@ def test_shape_and_size_ignore_sightings_merged_with_their_zones_outline() -> No
     # Pushed onto its zone's border (zone 0.5..0.64 x): read larger and squarer, 30 times.
     t.sightings += [(0.50, 0.30, "box", (0.056, 0.053))] * 30
     yellow_zone, blue_zone = _zone("yellow", 0.57, 0.30, 0.14), _zone("blue", 0.57, 0.30, 0.14)
-    assert _shape_and_size(t, (yellow_zone,)) == ("cylinder", (0.05, 0.05))
-    assert _shape_and_size(t, (blue_zone,)) == ("box", (0.056, 0.053))  # other colour: all count
-    assert _shape_and_size(t, ()) == ("box", (0.056, 0.053))
+    spec = default_profile().tracking
+    assert _shape_and_size(t, (yellow_zone,), spec) == ("cylinder", (0.05, 0.05))
+    assert _shape_and_size(t, (blue_zone,), spec) == (
+        "box",
+        (0.056, 0.053),
+    )  # other colour: all count
+    assert _shape_and_size(t, (), spec) == ("box", (0.056, 0.053))

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import NamedTuple
 
 import cv2
 import numpy as np
 
 from lfdc.compiler.vision.profile import ArucoSpec, CameraProfile
-from lfdc.errors import VisionError
+from lfdc.markers import aruco_dictionary
 
 _REFINE = {
     "none": cv2.aruco.CORNER_REFINE_NONE,
@@ -47,27 +46,6 @@ class SearchWindow(NamedTuple):
     marker_id: int | None = None
 
 
-def load_dictionary(name: str, base_dir: str | Path | None = None) -> cv2.aruco.Dictionary:
-    """An OpenCV predefined dictionary by name, or a custom one from a ``.yml`` file."""
-    if name.startswith("DICT_"):
-        code = getattr(cv2.aruco, name, None)
-        if not isinstance(code, int):
-            raise VisionError(f"unknown ArUco dictionary '{name}' (expected e.g. DICT_4X4_50)")
-        return cv2.aruco.getPredefinedDictionary(code)
-    path = Path(name)
-    if not path.is_absolute() and base_dir is not None:
-        path = Path(base_dir) / path
-    if not path.is_file():
-        raise VisionError(f"{path}: ArUco dictionary file not found")
-    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
-    dictionary = cv2.aruco.Dictionary()
-    ok = fs.isOpened() and dictionary.readDictionary(fs.root())
-    fs.release()
-    if not ok:
-        raise VisionError(f"{path}: not an ArUco dictionary file (nmarkers, markersize, marker_i)")
-    return dictionary
-
-
 def detector_parameters(spec: ArucoSpec) -> cv2.aruco.DetectorParameters:
     """DetectorParameters from the profile's tuning."""
     params = cv2.aruco.DetectorParameters()
@@ -95,7 +73,7 @@ class MarkerDetector:
     """
 
     def __init__(self, profile: CameraProfile, marker_px: float | None = None) -> None:
-        dictionary = load_dictionary(profile.aruco.dictionary, profile.base_dir)
+        dictionary = aruco_dictionary(profile.aruco.dictionary, profile.base_dir)
         self._detector = cv2.aruco.ArucoDetector(dictionary, detector_parameters(profile.aruco))
         # Windows are small, so the perimeter rate (relative to the image) is set per window:
         # detectors of their own, with the profile's range and with the fitted threshold.

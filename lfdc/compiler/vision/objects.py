@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 
 from lfdc.compiler.vision.homography import apply_homography, map_point, metres_per_pixel
-from lfdc.compiler.vision.profile import HsvRange, ObjectProfile
+from lfdc.compiler.vision.profile import DetectionSpec, HsvRange, ObjectProfile
 
 Kind = Literal["object", "zone"]
 
@@ -97,9 +97,12 @@ class ColourShapeDetector:
     come from contour moments, which average the quantisation away).
     """
 
-    def __init__(self, table: ObjectProfile, downscale: int = 2) -> None:
+    def __init__(
+        self, table: ObjectProfile, downscale: int = 2, spec: DetectionSpec | None = None
+    ) -> None:
         self.table = table
         self.downscale = int(downscale)
+        self.spec = spec = spec or DetectionSpec()
         self._kernel = np.ones((3, 3), np.uint8)
         self._template_shape: dict[str, str] = {}
         for name, shape in table.shapes.items():
@@ -113,7 +116,7 @@ class ColourShapeDetector:
         self._hue_member = member
         lows = [(r.sat[0], r.val[0]) for r in table.colours.values()]
         self._obj_lo = (0, min(s for s, _ in lows), min(v for _, v in lows))
-        self._min_blob_px = 4
+        self._min_blob_px = spec.min_blob_px
         self._h_key: np.ndarray | None = None
         self._inv = np.eye(3)
         self._small_to_table = np.eye(3)
@@ -145,8 +148,10 @@ class ColourShapeDetector:
             self._small_to_table = pixel_to_table @ scale
             fh, fw = frame_bgr.shape[:2]
             self._mpp = metres_per_pixel(pixel_to_table, (fw / 2, fh / 2))
-            # Pixels (at the working scale) of the smallest object, a third of it as slack.
-            self._min_blob_px = max(4, int(0.3 * (self.table.min_side_m / (ds * self._mpp)) ** 2))
+            # Pixels (at the working scale) of the smallest object, less some slack.
+            spec = self.spec
+            smallest_px = (self.table.min_side_m / (ds * self._mpp)) ** 2
+            self._min_blob_px = max(spec.min_blob_px, int(spec.min_blob_share * smallest_px))
         # The opening also erases thin saturated lines (a zone's painted border).
         coloured = cv2.morphologyEx(
             cv2.inRange(hsv, self._obj_lo, (179, 255, 255)), cv2.MORPH_OPEN, self._kernel
@@ -162,7 +167,7 @@ class ColourShapeDetector:
             x, y, w, h = cv2.boundingRect(blob)
             if (
                 w * h < self._min_blob_px
-                or min(w, h) * ds * self._mpp * 1.3 < self.table.min_side_m
+                or min(w, h) * ds * self._mpp * self.spec.blob_side_slack < self.table.min_side_m
             ):
                 continue
             x0, y0, x1, y1 = max(x - 1, 0), max(y - 1, 0), min(x + w + 1, ww), min(y + h + 1, hh)
@@ -186,7 +191,7 @@ class ColourShapeDetector:
                 )
                 for d in self._from_mask(zone, colour, "zone", pixel_to_table, (0, 0)):
                     out.append(self._outlined(d, hsv, rng))
-        return _dedupe(out)
+        return _dedupe(out, self.spec.duplicate_px)
 
     def _table_points(self, points: np.ndarray) -> np.ndarray:
         """Working-scale pixel points (any ``(..., 2)`` shape) in table metres."""
@@ -195,19 +200,19 @@ class ColourShapeDetector:
     def _outlined(self, d: ObjectDetection, hsv: np.ndarray, rng: HsvRange) -> ObjectDetection:
         """The zone ``d`` sized to the outer edge of its painted outline, when one is seen,
         else to its pale fill plus the profile's ``border_m`` each side."""
-        zr = self.table.zones
+        zr, spec = self.table.zones, self.spec
         pale = (d.size_m[0] + 2 * zr.border_m, d.size_m[1] + 2 * zr.border_m)
         fallback = replace(d, size_m=pale)
         if zr.outline_sat_min is None:
             return fallback
         ds, mpp = self.downscale, self._mpp
-        reach = int((max(d.size_m) / 2 + 2 * zr.border_m + 0.004) / (ds * mpp)) + 2
+        reach = int((max(d.size_m) / 2 + 2 * zr.border_m + spec.outline_search_m) / (ds * mpp)) + 2
         cx, cy = (round((c + 0.5) / ds - 0.5) for c in d.centre_px)
         x0, y0 = max(cx - reach, 0), max(cy - reach, 0)
         sub = hsv[y0 : cy + reach + 1, x0 : cx + reach + 1]
         # Every outline pixel, not a contour: noise breaks a thin outline here and there.
         ring = np.argwhere(_mask(sub, rng.hue, (zr.outline_sat_min, 255), zr.val) > 0)
-        if len(ring) < 8:
+        if len(ring) < spec.outline_min_px:
             return fallback
         tab = self._table_points(ring[:, ::-1] + (x0, y0))
         (_, _), (rw, rh), _ = cv2.minAreaRect(tab.astype(np.float32))
@@ -216,7 +221,8 @@ class ColourShapeDetector:
         # all told, within 1.5 mm of the simulator's zones with a sharp camera or a blurred one.
         pad = 0.5 * ds * mpp
         outer = (max(rw, rh) + pad, min(rw, rh) + pad)
-        if not all(abs(o - p) <= 2 * zr.border_m + 0.006 for o, p in zip(outer, pale, strict=True)):
+        limit = 2 * zr.border_m + spec.outline_tolerance_m
+        if not all(abs(o - p) <= limit for o, p in zip(outer, pale, strict=True)):
             return fallback  # not this zone's outline alone (an object of its colour on it)
         return replace(d, size_m=(float(outer[0]), float(outer[1])))
 
@@ -243,7 +249,10 @@ class ColourShapeDetector:
                 continue
             x, y, w, hh = cv2.boundingRect(c)
             # A rotated rectangle's short side is no longer than its bounding box's.
-            if max(w, hh) * ds < 6 or (min(w, hh) + 1) * ds * self._mpp * 1.3 < min_side:
+            if (
+                max(w, hh) * ds < self.spec.min_contour_px
+                or (min(w, hh) + 1) * ds * self._mpp * self.spec.blob_side_slack < min_side
+            ):
                 continue
             if kind == "zone":
                 ox, oy = offset
@@ -255,10 +264,10 @@ class ColourShapeDetector:
                 continue
             side_long, side_short = seen.sides_m
             if side_short < min_side or side_long > self.table.max_side_m * (
-                2.0 if kind == "zone" else 1.0
+                self.spec.zone_max_side_ratio if kind == "zone" else 1.0
             ):
                 continue
-            if kind == "zone" and seen.fill < 0.5:
+            if kind == "zone" and seen.fill < self.spec.zone_min_rect_fill:
                 # A piece of the table's frame (fill ~0.2), not a painted zone: a zone stays
                 # a plain shape even with objects and robots notching it.
                 continue
@@ -341,18 +350,19 @@ class ColourShapeDetector:
     ) -> float:
         """Heading from the centre to a small off-centre hole (a painted mark), or NaN."""
         outer = max(cv2.contourArea(contours[ci]), 1.0)
+        lo, hi = self.spec.mark_area_range
         best, best_area = None, 0.0
         k = hier[0, ci, 2]
         while k != -1:
             a = cv2.contourArea(contours[k])
-            if 0.005 * outer <= a <= 0.15 * outer and a > best_area:
+            if lo * outer <= a <= hi * outer and a > best_area:
                 best, best_area = contours[k], a
             k = hier[0, k, 0]
         if best is None:
             return math.nan
         hole = self._table_points(best.reshape(-1, 2)).mean(axis=0)
         dx, dy = hole[0] - centre[0], hole[1] - centre[1]
-        if math.hypot(dx, dy) < 0.1 * side_m:
+        if math.hypot(dx, dy) < self.spec.mark_min_offset * side_m:
             return math.nan
         return math.atan2(dy, dx)
 
@@ -374,13 +384,17 @@ class ColourShapeDetector:
             # of the zone an object rests on) would inflate it and make a cylinder a box.
             d = tab.reshape(-1, 2) - np.array(centre)
             dist2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]
-            k = (9 * (len(dist2) - 1)) // 10  # the 90th percentile, without np.percentile's cost
+            # The percentile without np.percentile's cost.
+            k = (self.spec.circle_radius_percentile * (len(dist2) - 1)) // 100
             r = math.sqrt(float(np.partition(dist2, k)[k]))
             fills["circle"] = min(area / max(math.pi * r * r, 1e-12), 1.0)
         tri = None
         # A triangle fills at most ~0.6 of its circle or rectangle, and a shape filling
         # either better fills its enclosing triangle less: no triangle to look for then.
-        if "triangle" in self._template_shape and max(fills.values(), default=0.0) < 0.75:
+        if (
+            "triangle" in self._template_shape
+            and max(fills.values(), default=0.0) < self.spec.triangle_below_fill
+        ):
             try:
                 tri_area, tri = cv2.minEnclosingTriangle(cv2.convexHull(tab.reshape(-1, 1, 2)))
                 fills["triangle"] = area / max(float(tri_area), 1e-12)
@@ -402,15 +416,16 @@ class ColourShapeDetector:
             return shape, fill, _fold(math.atan2(d[k, 1], d[k, 0]), sym), sym
         long_is_w = rw >= rh
         ang = math.radians(rect_angle_deg) + (0.0 if long_is_w else math.pi / 2)
-        square = is_square(rw, rh)
+        square = is_square(rw, rh, self.spec.square_tolerance)
         sym = SYMMETRY_RAD["square" if square else "rectangle"]
         return shape, fill, _fold(ang, sym), sym
 
 
-def is_square(a: float, b: float) -> bool:
+def is_square(a: float, b: float, tolerance: float) -> bool:
     """Whether a rectangle with these sides is taken for a square: a quarter turn maps it
-    onto itself, and the difference of its measured sides is noise."""
-    return abs(a - b) < 0.12 * max(a, b)
+    onto itself, and the difference of its measured sides (under ``tolerance`` of the
+    longer) is noise."""
+    return abs(a - b) < tolerance * max(a, b)
 
 
 def _sides_from_area(shape: str, area_m2: float, aspect: float) -> tuple[float, float]:
@@ -565,15 +580,15 @@ class _Blend:
         return best + np.array(self.corner, dtype=best.dtype)
 
 
-def _dedupe(dets: list[ObjectDetection]) -> list[ObjectDetection]:
+def _dedupe(dets: list[ObjectDetection], within_px: float) -> list[ObjectDetection]:
     """Blobs with overlapping boxes see each other's pixels: keep one of each repeat."""
     out: list[ObjectDetection] = []
     for d in sorted(dets, key=lambda d: -d.area_m2):
         if not any(
             o.colour == d.colour
             and o.kind == d.kind
-            and abs(o.centre_px[0] - d.centre_px[0]) < 2
-            and abs(o.centre_px[1] - d.centre_px[1]) < 2
+            and abs(o.centre_px[0] - d.centre_px[0]) < within_px
+            and abs(o.centre_px[1] - d.centre_px[1]) < within_px
             for o in out
         ):
             out.append(d)

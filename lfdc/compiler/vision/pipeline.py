@@ -114,7 +114,7 @@ def track_video(
     spec = profile.tracking
     h, h_info = fit_table_homography(video_path, profile)
     table = profile.object_profile()
-    detector = detector or ColourShapeDetector(table, spec.object_downscale)
+    detector = detector or ColourShapeDetector(table, spec.object_downscale, spec.detection)
     marker_px = _marker_side_px(h, profile)
     markers = MarkerDetector(profile, marker_px)
     fitter = CornerFitter(profile)
@@ -133,7 +133,7 @@ def track_video(
     with VideoReader(video_path) as reader, opencv_single_threaded():
         fps = reader.fps
         total = reader.announced_frames
-        robots = RobotTracker(profile.robots.id_min, profile.robots.id_max, fps)
+        robots = RobotTracker(profile.robots.id_min, profile.robots.id_max, fps, spec)
         objects = ObjectTracker(spec, fps)
         zones = ZoneAccumulator()
         occluders = OccluderMap(

@@ -16,6 +16,7 @@ from pydantic import Field, model_validator
 from lfdc.dsl.vocab import ColourName, StrictModel
 from lfdc.dsl.yamlio import load_model
 from lfdc.errors import FileFormatError
+from lfdc.robot import DEFAULT_ROBOT
 
 PROFILES_DIR = Path(__file__).resolve().parents[1] / "profiles"
 DEFAULT_PROFILE_PATH = PROFILES_DIR / "sim_overhead.yaml"
@@ -153,11 +154,17 @@ class CornerMarkers(StrictModel):
 
 
 class RobotMarkers(StrictModel):
-    """Robot markers: id = robot id; the marker's top edge points forward."""
+    """The robots: marker id = robot id, the marker's top edge points forward, and the
+    square body under it (another lab's robots: edit these)."""
 
     id_min: int = Field(0, ge=0)
     id_max: int = Field(39, ge=0)
-    size_m: float = Field(0.03, gt=0.0)
+    size_m: float = Field(0.03, gt=0.0, description="side of the ArUco marker on top")
+    body_size_m: float = Field(
+        DEFAULT_ROBOT.size_m,
+        gt=0.0,
+        description="side of the square body (contacts are its edges')",
+    )
 
 
 class HomographySpec(StrictModel):
@@ -198,6 +205,56 @@ class OccluderSpec(StrictModel):
     robot_clear_m: float = Field(0.035, ge=0.0)
 
 
+class DetectionSpec(StrictModel):
+    """The colour-and-shape object detector's thresholds (:mod:`~lfdc.compiler.vision.objects`)."""
+
+    min_blob_px: int = Field(
+        4, ge=1, description="fewest working-scale pixels a coloured blob may have"
+    )
+    min_blob_share: float = Field(
+        0.3, gt=0.0, description="share of the smallest object's pixels a blob may have"
+    )
+    blob_side_slack: float = Field(
+        1.3, ge=1.0, description="a blob's box side times this may reach the smallest side"
+    )
+    min_contour_px: int = Field(
+        6, ge=1, description="full-scale pixels an outline's longer side needs at least"
+    )
+    zone_max_side_ratio: float = Field(
+        2.0, ge=1.0, description="a zone may be this many times the largest object side"
+    )
+    zone_min_rect_fill: float = Field(
+        0.5, gt=0.0, le=1.0, description="outline area over its rectangle's of a painted zone"
+    )
+    outline_min_px: int = Field(
+        8, ge=1, description="fewest pixels of a zone's painted outline that size it"
+    )
+    outline_search_m: float = Field(
+        0.004, ge=0.0, description="how far past the border width a zone's outline is looked for"
+    )
+    outline_tolerance_m: float = Field(
+        0.006, ge=0.0, description="outline size off the pale fill's by more: not the outline"
+    )
+    mark_area_range: tuple[float, float] = Field(
+        (0.005, 0.15), description="area of a painted mark's hole over its object's"
+    )
+    mark_min_offset: float = Field(
+        0.1, ge=0.0, description="a mark this far off centre, per object side, gives a heading"
+    )
+    triangle_below_fill: float = Field(
+        0.75, gt=0.0, le=1.0, description="a triangle is looked for below this other fill"
+    )
+    circle_radius_percentile: int = Field(
+        90, ge=1, le=100, description="a round outline's radius: this percentile of its points"
+    )
+    square_tolerance: float = Field(
+        0.12, ge=0.0, description="sides differing by less (of the longer) make a square"
+    )
+    duplicate_px: float = Field(
+        2.0, ge=0.0, description="detections of one colour closer (px) are one blob seen twice"
+    )
+
+
 class TrackingSpec(StrictModel):
     """Tracker settings: search strategy, gating, dropout bridging."""
 
@@ -220,6 +277,49 @@ class TrackingSpec(StrictModel):
     heading_smoothing_frames: int = Field(9, ge=0)
     # Zones are static: look for them on every n-th frame only.
     zone_every: int = Field(10, ge=1)
+    robot_max_speed_mps: float = Field(
+        1.0, gt=0.0, description="a marker further from its robot than this speed allows is misread"
+    )
+    misread_slack_m: float = Field(
+        0.05, ge=0.0, description="distance a sighting may exceed that travel by"
+    )
+    misread_window_frames: int = Field(
+        10, ge=0, description="sightings are checked against the robot's last within this"
+    )
+    robot_lost_frames: int = Field(
+        4, ge=1, description="a robot missed this many frames gets one whole-frame search"
+    )
+    robot_window_frames: int = Field(
+        8, ge=1, description="missed up to this long, its window follows its predicted path"
+    )
+    robot_window_growth_px: float = Field(
+        2.0, ge=0.0, description="a missed robot's window half-side grows this much a frame"
+    )
+    robot_window_max_half_px: float = Field(
+        120.0, gt=0.0, description="largest half-side of a missed robot's window"
+    )
+    robot_wide_window_every: int = Field(
+        4, ge=1, description="missed longer: a wide window around it every n-th frame"
+    )
+    confirm_hits: int = Field(
+        3, ge=1, description="an object track matched this often is confirmed (lives on misses)"
+    )
+    unconfirmed_max_missed: int = Field(
+        2, ge=0, description="an unconfirmed track missed longer than this is dropped"
+    )
+    reach_per_side: float = Field(
+        0.71, gt=0.0, description="centre to corner of an object per side (half a diagonal)"
+    )
+    first_reach_m: float = Field(
+        0.02, gt=0.0, description="an object's reach before any of its areas is known"
+    )
+    outline_margin_m: float = Field(
+        0.004, ge=0.0, description="a sighting this near a zone outline of its colour touches it"
+    )
+    min_mark_sightings: int = Field(
+        3, ge=1, description="sightings of a painted mark that fix an object's heading"
+    )
+    detection: DetectionSpec = DetectionSpec()
     occluders: OccluderSpec = OccluderSpec()
 
 

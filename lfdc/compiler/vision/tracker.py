@@ -22,7 +22,8 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy.optimize import linear_sum_assignment
 
-from lfdc.compiler.tracks import ObjectTrack, RobotTrack, lead_in_frames, wrap_angle
+from lfdc.angles import wrap_angle
+from lfdc.compiler.tracks import ObjectTrack, RobotTrack, lead_in_frames
 from lfdc.compiler.vision.aruco import SearchWindow
 from lfdc.compiler.vision.filters import (
     ConstantVelocityKalman,
@@ -68,17 +69,18 @@ def robot_poses(h: np.ndarray, corners_px: np.ndarray) -> np.ndarray:
 class RobotTracker:
     """Per-robot measurements, dropout bookkeeping and where to search next."""
 
-    def __init__(self, id_min: int, id_max: int, fps: float, max_speed_mps: float = 1.0) -> None:
+    def __init__(self, id_min: int, id_max: int, fps: float, spec: TrackingSpec) -> None:
         self.id_min, self.id_max = id_min, id_max
         self.dt = 1.0 / fps
-        self.max_speed = max_speed_mps
+        self.spec = spec
+        self.max_speed = spec.robot_max_speed_mps
         self.rows: dict[int, dict[int, tuple[float, float, float]]] = {}
         self._last_px: dict[int, list[tuple[int, np.ndarray]]] = {}
         self._last_tab: dict[int, tuple[int, float, float]] = {}
-        self.full_search_after = 4
-        self.window_frames = 8
-        self.window_growth_px = 2.0
-        self.max_window_half_px = 120.0
+        self.full_search_after = spec.robot_lost_frames
+        self.window_frames = spec.robot_window_frames
+        self.window_growth_px = spec.robot_window_growth_px
+        self.max_window_half_px = spec.robot_window_max_half_px
 
     def update(
         self, frame: int, ids: np.ndarray, corners_px: np.ndarray, h: np.ndarray
@@ -94,9 +96,9 @@ class RobotTracker:
                 if last is not None:
                     gap = frame - last[0]
                     if (
-                        gap <= 10
+                        gap <= self.spec.misread_window_frames
                         and math.hypot(pose[0] - last[1], pose[1] - last[2])
-                        > 0.05 + self.max_speed * gap * self.dt
+                        > self.spec.misread_slack_m + self.max_speed * gap * self.dt
                     ):
                         continue  # a misread id far from where that robot just was
                 self.rows.setdefault(rid, {})[frame] = (
@@ -133,7 +135,7 @@ class RobotTracker:
             if gap > self.window_frames:
                 # Hidden for longer (a hand over it): a wide window around where it was,
                 # every fourth frame, until the periodic whole-frame search.
-                if gap % 4:
+                if gap % self.spec.robot_wide_window_every:
                     continue
                 half = min(half_px + self.window_growth_px * gap, self.max_window_half_px)
             else:
@@ -169,7 +171,7 @@ class RobotTracker:
             reach = spec.occluders.robot_clear_m + _TOUCH_M  # past what is cleared around it
             covered = _covered(occluders, x, y, obs, reach)
             valid = bridge_gaps(x, y, th, obs, spec.max_gap_frames, 0.0, excused=covered)
-            out.append(RobotTrack(rid, x, y, wrap_angle(th), obs, valid))
+            out.append(RobotTrack(rid, x, y, wrap_angle(th, shift_first=True), obs, valid))
         return out
 
 
@@ -198,9 +200,12 @@ class _Track:
         # statistics.median: a tenth of numpy's cost on 30 numbers, asked for every frame.
         return statistics.median(self.areas[-30:]) if self.areas else 0.0
 
-    def reach_m(self) -> float:
-        """Centre to corner of a square of the track's usual area (2 cm before any)."""
-        return 0.71 * math.sqrt(self.typical_area()) if self.areas else 0.02
+    def reach_m(self, spec: TrackingSpec) -> float:
+        """Centre to corner of a square of the track's usual area (``first_reach_m`` before
+        any)."""
+        if not self.areas:
+            return spec.first_reach_m
+        return spec.reach_per_side * math.sqrt(self.typical_area())
 
 
 class ObjectTracker:
@@ -226,7 +231,8 @@ class ObjectTracker:
         for t in self.live:
             t.kf.predict()
         held = [
-            occluders is not None and occluders.covers(None, *t.kf.position, t.reach_m() + _TOUCH_M)
+            occluders is not None
+            and occluders.covers(None, *t.kf.position, t.reach_m(self.spec) + _TOUCH_M)
             for t in self.live
         ]
         pairs: list[tuple[int, int]] = []
@@ -239,7 +245,7 @@ class ObjectTracker:
                     if d.colour == t.colour:
                         cost[i, j] = math.hypot(d.x - px, d.y - py)
                 if held[i]:  # what shows of it may be any part of its footprint
-                    gate[i] += t.reach_m()
+                    gate[i] += t.reach_m(self.spec)
                 gate[i] += min(t.hidden * self.dt * _HIDDEN_SPEED_MPS, _HIDDEN_REACH_M)
             rows, cols = linear_sum_assignment(cost)
             pairs = [(i, j) for i, j in zip(rows, cols, strict=True) if cost[i, j] <= gate[i]]
@@ -264,7 +270,7 @@ class ObjectTracker:
         keep: list[_Track] = []
         for i, t in enumerate(self.live):
             if i not in used_t:
-                confirmed = t.hits >= 3
+                confirmed = t.hits >= self.spec.confirm_hits
                 if held[i]:  # under the occluder: where it was, not where it was heading
                     t.kf.state[2:] = 0.0
                     t.hidden += 1
@@ -273,7 +279,7 @@ class ObjectTracker:
                     t.hidden += t.hidden > 0
                 missed += confirmed
                 if (confirmed and t.missed > self.spec.max_missed_frames) or (
-                    not confirmed and t.missed > 2
+                    not confirmed and t.missed > self.spec.unconfirmed_max_missed
                 ):
                     self.done.append(t)
                     continue
@@ -356,9 +362,9 @@ class ObjectTracker:
             ),
             key=lambda t: t.first,
         )
-        tracks = _rejoin(tracks, self.spec.gate_m)
+        tracks = _rejoin(tracks, self.spec)
         for t in tracks:
-            _flag_small_sightings(t, self.spec.partial_area_ratio, occluders)
+            _flag_small_sightings(t, self.spec, occluders)
         out = []
         for t in tracks:
             x, y, th = (np.full(n, np.nan) for _ in range(3))
@@ -375,13 +381,13 @@ class ObjectTracker:
                 redo[k:] |= part[:-k]
             redo &= obs | part
             x[redo], y[redo], th[redo] = np.nan, np.nan, np.nan
-            shape, size = _shape_and_size(t, zones)
+            shape, size = _shape_and_size(t, zones, self.spec)
             template = table.shapes[shape].template if shape in table.shapes else None
-            if template == "rectangle" and is_square(*size):
+            if template == "rectangle" and is_square(*size, self.spec.detection.square_tolerance):
                 # Its sides split by noise put each face 0.3 mm off: a contact's millimetre.
                 side = math.sqrt(size[0] * size[1])
                 size = (side, side)
-            symmetry = _resolve_mark(th, t)
+            symmetry = _resolve_mark(th, t, self.spec.min_mark_sightings)
             period = symmetry if symmetry > 0 else 2 * math.pi
             clean = obs & ~redo
             reach = max(size) / 2 if all(map(math.isfinite, size)) else table.min_side_m
@@ -414,7 +420,7 @@ class ObjectTracker:
                     symmetry,
                     x,
                     y,
-                    wrap_angle(th),
+                    wrap_angle(th, shift_first=True),
                     obs,
                     part,
                     valid,
@@ -481,7 +487,9 @@ def _hold_ends(
             valid[run] = True
 
 
-def _shape_and_size(t: _Track, zones: tuple[ObjectTrack, ...]) -> tuple[str, tuple[float, float]]:
+def _shape_and_size(
+    t: _Track, zones: tuple[ObjectTrack, ...], spec: TrackingSpec
+) -> tuple[str, tuple[float, float]]:
     """Majority shape and median size over the track's clean sightings, leaving out those
     that touch the painted outline of a zone of its colour: merged with it, the outline is
     not the object's own (a box pushed onto its zone's border reads centimetres larger)."""
@@ -489,7 +497,7 @@ def _shape_and_size(t: _Track, zones: tuple[ObjectTrack, ...]) -> tuple[str, tup
         return "unknown", (math.nan, math.nan)
     xy = np.array([(x, y) for x, y, _, _ in t.sightings])
     sizes = np.array([size for *_, size in t.sightings])
-    reach = sizes.max(axis=1) * 0.71 + 0.004  # half the footprint's diagonal, and a margin
+    reach = sizes.max(axis=1) * spec.reach_per_side + spec.outline_margin_m
     touching = np.zeros(len(xy), dtype=bool)
     for z in zones:
         if z.colour != t.colour:
@@ -506,13 +514,13 @@ def _shape_and_size(t: _Track, zones: tuple[ObjectTrack, ...]) -> tuple[str, tup
     return shapes.most_common(1)[0][0], tuple(float(v) for v in np.median(sizes[clear], axis=0))
 
 
-def _resolve_mark(theta: np.ndarray, t: _Track) -> float:
+def _resolve_mark(theta: np.ndarray, t: _Track, min_sightings: int) -> float:
     """Shift a track's footprint angles onto its mark's heading; returns the symmetry left.
 
     The footprint angle is continuous but only known up to the shape's symmetry; a mark
-    seen in enough frames fixes the multiple (circular mean of heading - theta, rounded).
+    seen ``min_sightings`` times fixes the multiple (circular mean of heading - theta, rounded).
     """
-    if len(t.mark_offsets) < 3:
+    if len(t.mark_offsets) < min_sightings:
         return t.symmetry
     off = np.asarray(t.mark_offsets)
     mean = float(np.angle(np.mean(np.exp(1j * off))))
@@ -529,8 +537,8 @@ def _special_kind(table: ObjectProfile, colour: str, shape: str) -> str:
     return "object"
 
 
-def _flag_small_sightings(t: _Track, ratio: float, occluders: OccluderMap | None) -> None:
-    """Mark as partial the sightings smaller than the usual by ``ratio``, or beside an
+def _flag_small_sightings(t: _Track, spec: TrackingSpec, occluders: OccluderMap | None) -> None:
+    """Mark as partial the sightings smaller than the usual by ``partial_area_ratio``, or beside an
     occluder by the live tracker's stricter ratio there: judged live against the sightings
     so far, a track born half hidden (under a hand, or a hand of nearly its colour that
     the occluder map misses) took its first, small sightings for whole, and their centres
@@ -539,6 +547,7 @@ def _flag_small_sightings(t: _Track, ratio: float, occluders: OccluderMap | None
     """
     if not t.row_area:
         return
+    ratio = spec.partial_area_ratio
     frames = sorted(t.row_area)
     areas = np.array([t.row_area[f] for f in frames])
     usual = _nearest_median(areas, _USUAL_AREA_SIGHTINGS)
@@ -546,7 +555,7 @@ def _flag_small_sightings(t: _Track, ratio: float, occluders: OccluderMap | None
         row = t.rows.get(f)
         if row is None or row[3] or area >= _HELD_AREA_RATIO * typical:
             continue
-        reach = 0.71 * math.sqrt(typical) + _TOUCH_M
+        reach = spec.reach_per_side * math.sqrt(typical) + _TOUCH_M
         if area < ratio * typical or (
             occluders is not None and occluders.covers(f, row[0], row[1], reach)
         ):
@@ -574,7 +583,7 @@ def _longest_clean_run(t: _Track) -> int:
     return best
 
 
-def _rejoin(tracks: list[_Track], gate_m: float) -> list[_Track]:
+def _rejoin(tracks: list[_Track], spec: TrackingSpec) -> list[_Track]:
     """Join tracks of one colour that are one object seen by turns: never both seen whole
     in the same frame, and where one was last seen whole is within the gate, widened by
     the object's reach, of where the other was first. That is an object hidden and back,
@@ -597,8 +606,8 @@ def _rejoin(tracks: list[_Track], gate_m: float) -> list[_Track]:
             # Its last whole sighting: a partial row is the filter's guess, which the sliver
             # of it an occluder left showing last may have pulled centimetres off.
             end = prev.rows[max((f for f in before if not prev.rows[f][3]), default=max(before))]
-            reach = max(prev.reach_m(), t.reach_m())
-            if math.hypot(start[0] - end[0], start[1] - end[1]) <= gate_m + reach:
+            reach = max(prev.reach_m(spec), t.reach_m(spec))
+            if math.hypot(start[0] - end[0], start[1] - end[1]) <= spec.gate_m + reach:
                 best = prev
         if best is None:
             out.append(t)
