@@ -20,8 +20,8 @@ def wrap_angle(angle: float | np.ndarray, *, shift_first: bool = False) -> float
     differs from the default's for about one angle in four, so tracks keep it.
     """
     if shift_first:
-        w = np.mod(np.asarray(angle, dtype=np.float64) + math.pi, 2 * math.pi) - math.pi
-        return np.where(w == -math.pi, math.pi, w)
+        shifted = np.mod(np.asarray(angle, dtype=np.float64) + math.pi, 2 * math.pi) - math.pi
+        return np.where(shifted == -math.pi, math.pi, shifted)
     if isinstance(angle, float | int):
         w = math.fmod(angle + math.pi, 2 * math.pi)
         if w <= 0:
