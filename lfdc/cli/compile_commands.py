@@ -165,7 +165,7 @@ def show_classifier(
 
     from lfdc.compiler import classifier as clf
 
-    model = clf.load(folder)
+    model = clf.load(folder, sklearn=True)
     typer.echo(
         f"{model.id}: labels {', '.join(model.manifest['labels'])}; trained on {sum(model.manifest['training_counts'].values())} segments"
     )

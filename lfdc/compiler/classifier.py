@@ -10,7 +10,8 @@ costs more than it explains and is relabelled.
 It is trained from labelled segments of recorded demos (``lfdc classifier train``),
 reproducibly from a seed, and stored versioned in the skill library the way SB3 stores a
 policy: a folder with a JSON manifest (id, features, labels, library versions, the model's
-sha256) beside the pickled tree. Loading checks the hash and the feature list before use.
+sha256) beside the pickled tree. Loading checks the hash and the feature list before use,
+and reads the tree without scikit-learn (:mod:`~lfdc.compiler.fitted_tree`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from typing import Any
 import numpy as np
 
 import lfdc
+from lfdc.compiler.fitted_tree import FittedTree, load_fitted_tree
 from lfdc.compiler.segments import FEATURES, RobotSegment
 from lfdc.errors import LfdcError
 from lfdc.files import atomic_write_bytes, atomic_write_text
@@ -184,6 +186,8 @@ def train(
 def save(classifier: SegmentClassifier, folder: str | os.PathLike[str]) -> Path:
     """Write ``folder/tree.pkl`` and ``folder/manifest.json`` (atomically, model first)."""
     out = Path(folder)
+    if isinstance(classifier.tree, FittedTree):
+        raise ClassifierError("a classifier read by the quick reader cannot be saved")
     blob = pickle.dumps(classifier.tree, protocol=5)
     manifest = dict(classifier.manifest, sha256=hashlib.sha256(blob).hexdigest())
     atomic_write_bytes(out / MODEL_FILE, blob)
@@ -207,8 +211,11 @@ def store_path(version: int | None = None, store: Path = STORE) -> Path:
     return found[-1][1]
 
 
-def load(folder: str | os.PathLike[str] | None = None) -> SegmentClassifier:
-    """Load a stored classifier, checking its hash and feature list first."""
+def load(
+    folder: str | os.PathLike[str] | None = None, *, sklearn: bool = False
+) -> SegmentClassifier:
+    """Load a stored classifier, checking its hash and feature list first; ``sklearn``:
+    as scikit-learn's own estimator (to print or refit it), not the quick reader."""
     path = Path(folder) if folder is not None else store_path()
     try:
         manifest = json.loads((path / MANIFEST_FILE).read_text())
@@ -221,7 +228,13 @@ def load(folder: str | os.PathLike[str] | None = None) -> SegmentClassifier:
         raise ClassifierError(
             f"{path}: trained on other features than this lfdc computes; retrain it"
         )
-    model = SegmentClassifier(pickle.loads(blob), manifest)
+    try:  # read without importing scikit-learn: see lfdc.compiler.fitted_tree
+        tree = pickle.loads(blob) if sklearn else load_fitted_tree(blob)
+    except (pickle.UnpicklingError, AttributeError, KeyError, ValueError) as exc:
+        raise ClassifierError(
+            f"{path}: {MODEL_FILE} is not a stored decision tree: {exc}"
+        ) from None
+    model = SegmentClassifier(tree, manifest)
     if set(manifest["transitions"]) != {"start", *model.labels}:
         raise ClassifierError(f"{path}: its transition table does not match its labels")
     return model

@@ -8,28 +8,40 @@ kept on the result, so a stage can be inspected or rerun alone.
 from __future__ import annotations
 
 import hashlib
+import importlib
 import os
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import lfdc
-from lfdc.compiler import classifier as clf
-from lfdc.compiler.inference import infer_task
-from lfdc.compiler.keypoints import DemoKeypoint, find_keypoints
-from lfdc.compiler.segments import RobotSegment, merge_labelled, robot_segments
-from lfdc.compiler.signals import Signals, compute_signals
-from lfdc.compiler.task_builder import Inferred
-from lfdc.compiler.tracks import Tracks
-from lfdc.dsl.graph import TaskGraph
 from lfdc.dsl.header import CompileSettings, SourceDemo
-from lfdc.dsl.taskfile import save_task, semantic_diagnostics
 from lfdc.errors import CompileError, TaskFileError
-from lfdc.skills_lib.registry import SkillRegistry, default_registry
 
 if TYPE_CHECKING:
+    from lfdc.compiler import classifier as clf
+    from lfdc.compiler.keypoints import DemoKeypoint
+    from lfdc.compiler.segments import RobotSegment
+    from lfdc.compiler.signals import Signals
+    from lfdc.compiler.task_builder import Inferred
+    from lfdc.compiler.tracks import Tracks
     from lfdc.compiler.vision.profile import CameraProfile
+    from lfdc.dsl.graph import TaskGraph
+    from lfdc.skills_lib.registry import SkillRegistry
+
+# What compiling needs after tracking, imported while the video is tracked (see
+# :func:`compile_video`): on a slow machine they take a second or more to import.
+LATER_STAGES = (
+    "scipy.signal",  # the tracker's heading smoothing, at the end of tracking
+    "lfdc.compiler.classifier",
+    "lfdc.compiler.inference",
+    "lfdc.compiler.keypoints",
+    "lfdc.dsl.taskfile",
+    "lfdc.skills_lib.registry",
+    "lfdc.sim.families",  # the task-file check's family list
+)
 
 Progress = Callable[[int, int], None]
 
@@ -47,6 +59,8 @@ class CompileResult:
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the task file (atomically, with a comment above every segment)."""
+        from lfdc.dsl.taskfile import save_task
+
         header = (
             f"Compiled by lfdc {lfdc.__version__} from {self.task.source.video if self.task.source else '?'}.\n"
             "Edit freely; check with `lfdc validate`."
@@ -72,6 +86,15 @@ def compile_tracks(
     name: str | None = None,
 ) -> CompileResult:
     """Everything after vision: tracks -> task graph."""
+    from lfdc.compiler import classifier as clf
+    from lfdc.compiler.inference import infer_task
+    from lfdc.compiler.keypoints import find_keypoints
+    from lfdc.compiler.segments import RobotSegment, merge_labelled, robot_segments
+    from lfdc.compiler.signals import compute_signals
+    from lfdc.dsl.graph import TaskGraph
+    from lfdc.dsl.taskfile import semantic_diagnostics
+    from lfdc.skills_lib.registry import default_registry
+
     cfg = settings or CompileSettings()
     model = classifier or clf.load()
     reg = registry or default_registry()
@@ -142,9 +165,35 @@ def compile_video(
     from lfdc.compiler.vision.profile import CameraProfile, default_profile
 
     prof = profile if isinstance(profile, CameraProfile) else default_profile()
-    tracks = track_video(video, prof, progress=progress)
+    tracks = track_video(video, prof, progress=_importing_later_stages(progress))
     if settings is None:  # the profile says how big its robots are
         settings = CompileSettings(robot_size_m=prof.robots.body_size_m)
     return compile_tracks(
         tracks, video=video, settings=settings, classifier=classifier, registry=registry, name=name
     )
+
+
+def _importing_later_stages(progress: Progress | None) -> Progress:
+    """``progress``, which also starts importing :data:`LATER_STAGES` in a thread once the
+    first frame is tracked: after the object detector's process is forked (a fork while
+    another thread holds an import lock could leave the child waiting on it forever)."""
+    started = False
+
+    def report(done: int, total: int) -> None:
+        nonlocal started
+        if not started:
+            started = True
+            threading.Thread(target=_import_quietly, name="lfdc-imports", daemon=True).start()
+        if progress is not None:
+            progress(done, total)
+
+    return report
+
+
+def _import_quietly() -> None:
+    """Import :data:`LATER_STAGES`; a failure is left for the real import to report."""
+    for name in LATER_STAGES:
+        try:
+            importlib.import_module(name)
+        except Exception:  # the compile's own import raises it again
+            return

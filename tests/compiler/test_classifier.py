@@ -133,3 +133,27 @@ def test_cli_trains_a_classifier_from_recorded_demos(tmp_path) -> None:
     replace(old, meta={**old.meta, "tracker_revision": TRACKER_REVISION - 1}).save(cached)
     assert tracks_for(demos / "a.mp4").meta["tracker_revision"] == TRACKER_REVISION
     assert Tracks.load(cached).meta["tracker_revision"] == TRACKER_REVISION
+
+
+def test_the_quick_reader_predicts_as_scikit_learn_does() -> None:
+    """On the shipped tree, inputs at its thresholds and NaNs included."""
+    shipped = clf.load()
+    real = clf.load(sklearn=True).tree
+    nodes = real.tree_
+    rng = np.random.default_rng(0)
+    x = rng.normal(0.0, 3.0, (4000, len(shipped.manifest["features"])))
+    inner = np.flatnonzero(nodes.feature >= 0)
+    for row, node in zip(range(2000), rng.choice(inner, 2000), strict=True):
+        x[row, nodes.feature[node]] = nodes.threshold[node] + rng.choice([0.0, 1e-7, -1e-7])
+    x[::37, 2] = np.nan
+    np.testing.assert_array_equal(shipped.tree.predict_proba(x), real.predict_proba(x))
+    assert shipped.labels == [str(v) for v in real.classes_]
+
+
+def test_loading_the_classifier_does_not_import_scikit_learn() -> None:
+    import subprocess
+    import sys
+
+    code = "import sys; from lfdc.compiler import classifier; classifier.load(); print('sklearn' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

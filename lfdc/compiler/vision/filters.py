@@ -6,7 +6,6 @@ import itertools
 import math
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 
 class ConstantVelocityKalman:
@@ -176,6 +175,10 @@ def smooth_runs(theta: np.ndarray, have: np.ndarray, window: int) -> None:
 
     Angles are unwrapped first; runs shorter than the window are left as measured.
     """
+    # Here, not at the top: scipy.signal imports scipy.stats, a second's work on a slow
+    # machine, which only the end of tracking needs (``lfdc compile`` loads it meanwhile).
+    from scipy.signal import savgol_filter
+
     if window < 3:
         return
     window |= 1
