@@ -1,11 +1,14 @@
 """Vision tracking benchmark: speed and accuracy against exact ground truth.
 
-Two sources of video, both real mp4v files: demos recorded by the simulator
-(``lfdc.sim.demonstrators.record_demo``, truth in ``<video>.truth.json``), and
-``lfdc.compiler.vision.synthetic`` scenes (the heaviest with a hand-sized occluder; the
-simulator's own hand, ``EffectsSpec.hand_occluder``, is measured by bench_compiler).
-Each is tracked with ``track_video`` end to end (decode + detect + track, both passes)
-and compared with its truth. Writes ``bench/results/vision.json``.
+Two sources of video, both real mp4v files filmed by the simulator's camera: demos
+recorded by the simulator (``lfdc.sim.demonstrators.record_demo``, truth in
+``<video>.truth.json``), and scripted scenes (``lfdc.sim.scripted``, the heaviest with a
+scripted hand over the table; the camera's own sweeping hand is measured by
+bench_compiler). Each is tracked with ``track_video`` end to end (decode + detect + track,
+both passes) and compared with its truth. Also times the whole ``lfdc compile`` command (a
+fresh process, start to task file written) beside one bare OpenCV pass over the same video
+(decode every frame, ArUco detector on the whole frame), interleaved in the same run.
+Writes ``bench/results/vision.json``.
 
     python bench/bench_vision.py [--frames 300] [--robots 4] [--repeats 5]
 
@@ -20,6 +23,8 @@ import json
 import math
 import os
 import platform
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -28,15 +33,9 @@ import cv2
 import numpy as np
 
 from lfdc.compiler.tracks import Tracks
-from lfdc.compiler.vision import default_profile, track_video
-from lfdc.compiler.vision.synthetic import (
-    HEAVY,
-    Effects,
-    Renderer,
-    SynthScene,
-    demo_scene,
-    write_video,
-)
+from lfdc.compiler.vision import track_video
+from lfdc.sim.scene import EffectsSpec
+from lfdc.sim.scripted import HEAVY_EFFECTS, ScriptedScene, demo_scene
 
 RESULTS = Path(__file__).resolve().parent / "results" / "vision.json"
 
@@ -61,7 +60,7 @@ def _cpu_seconds() -> float:
     return t.user + t.system + t.children_user + t.children_system
 
 
-def accuracy(tracks: Tracks, scene: SynthScene) -> dict[str, float]:
+def accuracy(tracks: Tracks, scene: ScriptedScene) -> dict[str, float]:
     """RMS errors and tracked fractions against the scene's truth."""
     pos, ang, valid = [], [], []
     for rid, truth in scene.robots.items():
@@ -106,11 +105,11 @@ def accuracy(tracks: Tracks, scene: SynthScene) -> dict[str, float]:
 
 
 def run_case(
-    name: str, effects: Effects, tilt_px: float, frames: int, robots: int, repeats: int, tmp: Path
+    name: str, effects: EffectsSpec, hand: bool, frames: int, robots: int, repeats: int, tmp: Path
 ) -> dict:
     """Render, write, then time ``repeats`` end-to-end runs (best and median)."""
-    scene = demo_scene(n_frames=frames, n_robots=robots, effects=effects, tilt_px=tilt_px)
-    path = write_video(tmp / f"{name}.mp4", Renderer(scene, default_profile()).frames(), scene.fps)
+    scene = demo_scene(n_frames=frames, n_robots=robots, effects=effects, hand=hand)
+    path = scene.write(tmp / f"{name}.mp4")
     tracks, times, cpu = timed_tracking(path, repeats)
     cap = cv2.VideoCapture(str(path))
     t0 = time.perf_counter()
@@ -121,8 +120,8 @@ def run_case(
     out = {
         "frames": frames,
         "robots": robots,
-        "effects": effects.__dict__,
-        "tilt_px": tilt_px,
+        "effects": effects.model_dump(),
+        "hand": hand,
         "fps_best": frames / min(times),
         "fps_median": frames / float(np.median(times)),
         "cpu_fps_best": frames / min(cpu),
@@ -140,7 +139,7 @@ def sim_truth_accuracy(tracks: Tracks, truth) -> dict[str, float]:
     objects = []
     for o in truth.objects:
         objects.append((o.colour, False, np.asarray(o.x), np.asarray(o.y), np.asarray(o.visible)))
-    scene = SynthScene(n_frames=frames, robots=robots, objects=[])
+    scene = ScriptedScene(n_frames=frames, robots=robots)
     out = accuracy(tracks, scene)
     errs, tracked = [], []
     for colour, _, x, y, vis in objects:
@@ -190,6 +189,61 @@ def run_sim_case(task: str, effects: dict | None, repeats: int, tmp: Path) -> di
     return out
 
 
+# The bare pass ``lfdc compile`` is held to: decode every frame, ArUco on the whole frame.
+BARE_PASS = """
+import sys, time
+import cv2
+cap = cv2.VideoCapture(sys.argv[1])
+aruco = cv2.aruco
+detector = aruco.ArucoDetector(
+    aruco.getPredefinedDictionary(aruco.DICT_4X4_50), aruco.DetectorParameters()
+)
+frames, t0 = 0, time.perf_counter()
+while True:
+    ok, frame = cap.read()
+    if not ok:
+        break
+    detector.detectMarkers(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+    frames += 1
+print(frames, time.perf_counter() - t0)
+"""
+
+
+def compile_vs_bare_pass(task: str, seed: int, robots: int, repeats: int, tmp: Path) -> dict:
+    """``lfdc compile`` in a fresh process (start to task file written) against the bare
+    pass over the same demo, alternating, ``repeats`` times each."""
+    from lfdc.sim.demonstrators.record import record_demo
+
+    video = record_demo(task, seed, robots, tmp / f"compile_{task}_{seed}.mp4")
+    out = tmp / "compiled.yaml"
+    command = [sys.executable, "-m", "lfdc", "compile", str(video), "-o", str(out)]
+    compile_s, bare_s, bare_loop_s = [], [], []
+    frames = 0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        done = subprocess.run([sys.executable, "-c", BARE_PASS, str(video)], check=True,
+                              capture_output=True, text=True)  # fmt: skip
+        bare_s.append(time.perf_counter() - t0)
+        frames, loop = done.stdout.split()
+        bare_loop_s.append(float(loop))
+        out.unlink(missing_ok=True)
+        t0 = time.perf_counter()
+        subprocess.run(command, check=True, capture_output=True)
+        compile_s.append(time.perf_counter() - t0)
+        assert out.exists()
+    return {
+        "task": task,
+        "seed": seed,
+        "robots": robots,
+        "frames": int(frames),
+        "command": " ".join(["python", "-m", "lfdc", "compile", video.name, "-o", out.name]),
+        "compile_end_to_end_s": compile_s,
+        "bare_pass_process_s": bare_s,
+        "bare_pass_loop_s": bare_loop_s,
+        "compile_over_bare_loop_median": float(np.median(compile_s) / np.median(bare_loop_s)),
+    }
+
+
 SIM_HEAVY = {
     "seed": 3,
     "noise_sigma": 8.0,
@@ -205,11 +259,15 @@ def main() -> None:
     ap.add_argument("--robots", type=int, default=4)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--compile-demo", default="object_transport:3:2", help="task:seed:robots")
     args = ap.parse_args()
     cases = {
-        "clean": (Effects(), 0.0),
-        "tilted_noisy": (Effects(noise_sigma=4.0, blur_px=3, uneven_light=0.15), 6.0),
-        "heavy": (HEAVY, 6.0),
+        "clean": (EffectsSpec(), False),
+        "tilted_noisy": (
+            EffectsSpec(noise_sigma=4.0, blur_sigma_px=0.8, lighting_gradient=0.15, tilt_px=6.0),
+            False,
+        ),
+        "heavy": (HEAVY_EFFECTS, True),
     }
     results = {}
     with tempfile.TemporaryDirectory() as d:
@@ -225,10 +283,18 @@ def main() -> None:
                     name = f"sim_{task}_{fx_name}"
                     results[name] = run_sim_case(task, fx, args.repeats, Path(d))
                     _print(name, results[name])
-        for name, (fx, tilt) in cases.items():
-            key = f"synth_{name}"
-            results[key] = run_case(name, fx, tilt, args.frames, args.robots, args.repeats, Path(d))
+        for name, (fx, hand) in cases.items():
+            key = f"scripted_{name}"
+            results[key] = run_case(name, fx, hand, args.frames, args.robots, args.repeats, Path(d))
             _print(key, results[key])
+        task, seed, robots = args.compile_demo.split(":")
+        versus = compile_vs_bare_pass(task, int(seed), int(robots), args.repeats, Path(d))
+        print(
+            f"lfdc compile {versus['frames']} frames: median {np.median(versus['compile_end_to_end_s']):.2f} s "
+            f"end to end, bare pass {np.median(versus['bare_pass_loop_s']):.2f} s "
+            f"({np.median(versus['bare_pass_process_s']):.2f} s as a process)",
+            flush=True,
+        )
     report = {
         "note": "fps: wall-clock, end to end (decode + both passes + tracking), best of "
         "repeats; cpu_fps: frames per CPU-second of this process (all its threads) and "
@@ -242,6 +308,7 @@ def main() -> None:
         "resolution": [640, 480],
         "video_fps": 30,
         "cases": results,
+        "compile_vs_bare_pass": versus,
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=2) + "\n")

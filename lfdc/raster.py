@@ -1,7 +1,7 @@
 """Polygons drawn with exact pixel coverage, as a camera's pixels integrate light.
 
-Both renderers (the simulator's overhead camera and the compiler's synthetic test footage)
-fill shapes through here. OpenCV's ``LINE_AA`` fill widens a polygon by ~0.65 px a side,
+The simulator's overhead camera (recorded demos and scripted test footage alike) fills
+shapes through here. OpenCV's ``LINE_AA`` fill widens a polygon by ~0.65 px a side,
 so every object would film about 1.7 mm larger than it is and the compiler's sizes and
 contact gaps would be judged against footage that does not match its ground truth.
 """

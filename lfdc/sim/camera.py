@@ -274,6 +274,18 @@ class _Canvas:
         return img
 
 
+def hand_polygon(centre: np.ndarray, turn_rad: float) -> np.ndarray:
+    """A hand's outline (table metres): a 32-gon ellipse around ``centre``, half-axes
+    ``HAND_HALF_AXES_M`` along its own x and y, turned by ``turn_rad``."""
+    k = np.linspace(0.0, 2.0 * math.pi, 32, endpoint=False)
+    a, b = HAND_HALF_AXES_M
+    local = np.column_stack([a * np.cos(k), b * np.sin(k)])
+    rot = np.array(
+        [[math.cos(turn_rad), -math.sin(turn_rad)], [math.sin(turn_rad), math.cos(turn_rad)]]
+    )
+    return local @ rot.T + centre
+
+
 def _rectangle(cx: float, cy: float, half_w: float, half_h: float) -> np.ndarray:
     """Corners of an axis-aligned rectangle (table metres), counter-clockwise."""
     return np.array(
@@ -343,6 +355,9 @@ class OverheadCamera:
         """The frame with geometry only: no light gradient, blur or noise."""
         return self._canvas.draw(state, hand=self.hand_outline(state.time_s))
 
+    def _hand_for(self, state: WorldState, hand_m: np.ndarray | None) -> np.ndarray | None:
+        return hand_m if hand_m is not None else self.hand_outline(state.time_s)
+
     def hand_outline(self, t: float) -> np.ndarray | None:
         """The hand occluder's outline (table metres) at time ``t``, or None without one
         (public: the truth a test of the occluder detector checks against)."""
@@ -350,21 +365,18 @@ class OverheadCamera:
             return None
         centre, direction, reach, phase = self._hand
         c = centre + direction * reach * math.sin(2 * math.pi * t / HAND_PERIOD_S + phase)
-        k = np.linspace(0.0, 2.0 * math.pi, 32, endpoint=False)
-        a, b = HAND_HALF_AXES_M
-        local = np.column_stack([a * np.cos(k), b * np.sin(k)])
         turn = math.atan2(direction[1], direction[0])  # the fingers point along the sweep
-        rot = np.array([[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]])
-        return local @ rot.T + c
+        return hand_polygon(c, turn)
 
-    def render(self, state: WorldState) -> np.ndarray:
-        """One (H, W, 3) uint8 BGR frame with the camera effects applied.
+    def render(self, state: WorldState, hand_m: np.ndarray | None = None) -> np.ndarray:
+        """One (H, W, 3) uint8 BGR frame with the camera effects applied; ``hand_m``: a
+        hand's outline (table metres) drawn instead of the camera's own sweeping one.
 
         Light and blur are local, so they are applied once to the static background and then
         only around the things that move; the result equals processing the whole frame.
         """
         boxes: list[Box] = []
-        img = self._canvas.draw(state, boxes, self.hand_outline(state.time_s))
+        img = self._canvas.draw(state, boxes, self._hand_for(state, hand_m))
         if self._gain is not None or self._ksize:
             out = self._effects_background(state).copy()
             r = self._ksize // 2
@@ -399,10 +411,10 @@ class OverheadCamera:
             self._bg_fx = (bg, self._light_and_blur(bg, (0, 0, w, h)))
         return self._bg_fx[1]
 
-    def render_reference(self, state: WorldState) -> np.ndarray:
+    def render_reference(self, state: WorldState, hand_m: np.ndarray | None = None) -> np.ndarray:
         """Effects applied to the whole frame: the slow path :meth:`render` must equal."""
         w, h = self.size
-        frame = self._canvas.draw(state, hand=self.hand_outline(state.time_s))
+        frame = self._canvas.draw(state, hand=self._hand_for(state, hand_m))
         return self._add_noise(self._light_and_blur(frame, (0, 0, w, h)))
 
     def _add_noise(self, img: np.ndarray) -> np.ndarray:

@@ -111,17 +111,15 @@ def test_unreadable_video_is_one_line_error(tmp_path: Path, content: bytes) -> N
 
 
 def _no_markers(path: Path) -> None:
-    from lfdc.compiler.vision.synthetic import write_video
+    from lfdc.sim.scripted import write_video
 
     write_video(path, iter([np.full((480, 640, 3), 128, np.uint8)] * 10), 30)
 
 
 def _corner_hidden(path: Path) -> None:
-    from lfdc.compiler.vision import default_profile
-    from lfdc.compiler.vision.synthetic import Renderer, demo_scene, write_video
+    from lfdc.sim.scripted import demo_scene, write_video
 
-    renderer = Renderer(demo_scene(n_frames=10, n_robots=2), default_profile())
-    frames = [renderer.frame(i) for i in range(10)]
+    frames = list(demo_scene(n_frames=10, n_robots=2).frames())
     for f in frames:
         f[380:, :120] = 128  # the lower-left corner marker is always covered
     write_video(path, iter(frames), 30)
@@ -130,12 +128,9 @@ def _corner_hidden(path: Path) -> None:
 def _nothing_to_act_on(path: Path) -> None:
     import dataclasses
 
-    from lfdc.compiler.vision import default_profile
-    from lfdc.compiler.vision.synthetic import Renderer, demo_scene, write_video
+    from lfdc.sim.scripted import demo_scene
 
-    scene = dataclasses.replace(demo_scene(n_frames=60, n_robots=2), objects=[])
-    renderer = Renderer(scene, default_profile())
-    write_video(path, (renderer.frame(i) for i in range(60)), 30)
+    dataclasses.replace(demo_scene(n_frames=60, n_robots=2), objects=[]).write(path)
 
 
 def _truncated(path: Path) -> None:

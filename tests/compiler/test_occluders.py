@@ -13,16 +13,10 @@ from lfdc.compiler.vision import default_profile, track_video
 from lfdc.compiler.vision.filters import bridge_gaps
 from lfdc.compiler.vision.occluders import OccluderMap
 from lfdc.compiler.vision.profile import OccluderSpec, TrackingSpec
-from lfdc.compiler.vision.synthetic import (
-    Effects,
-    Renderer,
-    SynthObject,
-    SynthScene,
-    write_video,
-)
 from lfdc.sim.camera import OverheadCamera
 from lfdc.sim.generate import generate_scene
 from lfdc.sim.scene import EffectsSpec
+from lfdc.sim.scripted import ScriptedObject, ScriptedScene
 from lfdc.sim.world import World
 
 FPS = 30.0
@@ -86,33 +80,31 @@ def test_no_hand_no_occluder(task: str) -> None:
     assert not occ.masks
 
 
-def _box_scene(hand: bool, n: int = 150) -> SynthScene:
+def _box_scene(hand: bool, n: int = 150) -> ScriptedScene:
     """A box hidden for 2.5 s (75 frames, past the profile's 45-frame bridge) and found
     5 cm further on: under a hand, or simply gone (drawn off the table) without one."""
     x = np.full(n, 0.40)
     x[105:] = 0.45  # it moved while hidden
     if not hand:
         x[30:105] = 5.0
-    box = SynthObject("yellow", "box", 0.05, x, np.full(n, 0.30), np.full(n, 0.2))
-    park = (-1.0, -1.0)  # off the image: no hand
-    path = [
-        park if not (hand and 26 <= i < 109) else (0.40 if i < 70 else 0.45, 0.30) for i in range(n)
+    box = ScriptedObject("yellow", "box", 0.05, x, np.full(n, 0.30), np.full(n, 0.2))
+    path: list[tuple[float, float] | None] = [
+        (0.40 if i < 70 else 0.45, 0.30) if hand and 26 <= i < 109 else None for i in range(n)
     ]
     robots = {0: np.tile([0.15, 0.15, 0.0], (n, 1))}
-    return SynthScene(
+    return ScriptedScene(
         n_frames=n,
         robots=robots,
         objects=[box],
-        effects=Effects(noise_sigma=3.0, blur_px=3, occluder=hand),
-        occluder_path=path,
+        effects=EffectsSpec(noise_sigma=3.0, blur_sigma_px=0.8),
+        hand_path=path,
     )
 
 
 @pytest.mark.parametrize("hand", [True, False])
 def test_a_box_under_a_hand_is_held_and_a_gone_one_is_not(tmp_path: Path, hand: bool) -> None:
     scene = _box_scene(hand)
-    video = write_video(tmp_path / "box.mp4", Renderer(scene, default_profile()).frames(), FPS)
-    tracks = track_video(video)
+    tracks = track_video(scene.write(tmp_path / "box.mp4"))
     boxes = [o for o in tracks.objects if o.colour == "yellow"]
     if not hand:
         assert not tracks.quality.occluder_cells.any()
@@ -134,8 +126,7 @@ def test_without_occluder_detection_the_hidden_box_is_lost(tmp_path: Path) -> No
     off = profile.tracking.model_copy(update={"occluders": OccluderSpec(enabled=False)})
     profile = profile.model_copy(update={"tracking": off})
     scene = _box_scene(hand=True)
-    video = write_video(tmp_path / "box.mp4", Renderer(scene, profile).frames(), FPS)
-    tracks = track_video(video, profile)
+    tracks = track_video(scene.write(tmp_path / "box.mp4"), profile)
     assert not tracks.quality.occluder_cells.any()
     boxes = [o for o in tracks.objects if o.colour == "yellow"]
     assert len(boxes) > 1 or not boxes[0].valid.all()

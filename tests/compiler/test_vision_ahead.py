@@ -11,8 +11,8 @@ import pytest
 
 from lfdc.compiler.vision import ahead
 from lfdc.compiler.vision.objects import ObjectDetection
-from lfdc.compiler.vision.synthetic import write_video
 from lfdc.compiler.vision.video import VideoReader
+from lfdc.sim.scripted import write_video
 
 
 @pytest.fixture(scope="module")

@@ -8,15 +8,15 @@ import pytest
 
 from lfdc.compiler.vision import default_profile
 from lfdc.compiler.vision.aruco import MarkerDetector, SearchWindow
-from lfdc.compiler.vision.synthetic import HEAVY, Renderer, demo_scene
+from lfdc.sim.scene import EffectsSpec
+from lfdc.sim.scripted import HEAVY_EFFECTS, demo_scene
 
 
 @pytest.fixture(scope="module", params=["clean", "heavy"])
 def frames(request: pytest.FixtureRequest) -> list[np.ndarray]:
-    effects = HEAVY if request.param == "heavy" else demo_scene().effects
-    scene = demo_scene(n_frames=12, n_robots=4, effects=effects, tilt_px=6.0)
-    renderer = Renderer(scene, default_profile())
-    return [renderer.frame(i) for i in range(0, 12, 3)]
+    effects = HEAVY_EFFECTS if request.param == "heavy" else EffectsSpec(tilt_px=6.0)
+    scene = demo_scene(n_frames=12, n_robots=4, effects=effects)
+    return list(scene.frames())[::3]
 
 
 def _windows(found, half: int, shape: tuple[int, int]) -> list[SearchWindow]:

@@ -1,4 +1,5 @@
-"""Tracking synthetic overhead videos with exact ground truth (real mp4v files, decoded back)."""
+"""Tracking scripted footage with exact ground truth: the simulator's camera films poses
+given per frame into real mp4v files, decoded back."""
 
 from __future__ import annotations
 
@@ -11,26 +12,23 @@ import pytest
 from lfdc.compiler.tracks import ObjectTrack, Tracks
 from lfdc.compiler.vision import ObjectDetection, default_profile, track_video
 from lfdc.compiler.vision.profile import SpecialKind
-from lfdc.compiler.vision.synthetic import (
-    HEAVY,
-    Effects,
-    Renderer,
-    SynthObject,
-    demo_scene,
-    write_video,
-)
+from lfdc.sim.scene import EffectsSpec
+from lfdc.sim.scripted import HEAVY_EFFECTS, ScriptedObject, demo_scene
 
 
 def _render(tmp: Path, name: str, **kw) -> tuple[Path, object]:
     scene = demo_scene(**kw)
-    path = write_video(tmp / f"{name}.mp4", Renderer(scene, default_profile()).frames(), scene.fps)
-    return path, scene
+    return scene.write(tmp / f"{name}.mp4"), scene
 
 
 @pytest.fixture(scope="module")
 def clean(tmp_path_factory: pytest.TempPathFactory) -> tuple[Tracks, object]:
     path, scene = _render(
-        tmp_path_factory.mktemp("clean"), "clean", n_frames=75, n_robots=3, tilt_px=4.0
+        tmp_path_factory.mktemp("clean"),
+        "clean",
+        n_frames=75,
+        n_robots=3,
+        effects=EffectsSpec(tilt_px=4.0),
     )
     return track_video(path), scene
 
@@ -42,8 +40,8 @@ def heavy(tmp_path_factory: pytest.TempPathFactory) -> tuple[Tracks, object]:
         "heavy",
         n_frames=75,
         n_robots=3,
-        effects=HEAVY,
-        tilt_px=6.0,
+        effects=HEAVY_EFFECTS,
+        hand=True,
     )
     return track_video(path), scene
 
@@ -153,8 +151,7 @@ def test_heavy_camera_effects_still_tracked(heavy) -> None:
 def test_short_dropout_is_bridged(tmp_path: Path) -> None:
     scene = demo_scene(n_frames=60, n_robots=2)
     scene.hidden = {1: list(range(20, 26))}
-    path = write_video(tmp_path / "drop.mp4", Renderer(scene, default_profile()).frames(), 30)
-    r = track_video(path).robot(1)
+    r = track_video(scene.write(tmp_path / "drop.mp4")).robot(1)
     assert not r.observed[20:26].any() and r.valid.all()
     truth = scene.robots[1]
     err = np.hypot(r.x[20:26] - truth[20:26, 0], r.y[20:26] - truth[20:26, 1])
@@ -178,7 +175,7 @@ class _NoObjects:
 
 
 def test_detector_is_replaceable(tmp_path: Path) -> None:
-    path, _ = _render(tmp_path, "d", n_frames=20, n_robots=1, effects=Effects())
+    path, _ = _render(tmp_path, "d", n_frames=20, n_robots=1)
     tracks = track_video(path, detector=_NoObjects())
     assert tracks.objects == () and len(tracks.robots) == 1
 
@@ -189,11 +186,10 @@ def test_identities_kept_when_look_alikes_pass(tmp_path: Path) -> None:
     s = np.linspace(0, 1, n)
     scene = demo_scene(n_frames=n, n_robots=1)
     scene.objects = [
-        SynthObject("blue", "cylinder", 0.045, 0.3 + 0.3 * s, np.full(n, 0.42), np.zeros(n)),
-        SynthObject("blue", "cylinder", 0.045, 0.6 - 0.3 * s, np.full(n, 0.48), np.zeros(n)),
+        ScriptedObject("blue", "cylinder", 0.045, 0.3 + 0.3 * s, np.full(n, 0.42), np.zeros(n)),
+        ScriptedObject("blue", "cylinder", 0.045, 0.6 - 0.3 * s, np.full(n, 0.48), np.zeros(n)),
     ]
-    path = write_video(tmp_path / "swap.mp4", Renderer(scene, default_profile()).frames(), 30)
-    tracks = track_video(path)
+    tracks = track_video(scene.write(tmp_path / "swap.mp4"))
     blue = [o for o in tracks.objects if o.colour == "blue"]
     assert len(blue) == 2
     for truth in scene.objects:
@@ -222,12 +218,11 @@ def test_robot_over_a_box_corner(tmp_path: Path) -> None:
     """A robot drives across a box's corner: the box stays put, flagged partly hidden."""
     n = 60
     scene = demo_scene(n_frames=n, n_robots=1)
-    box = SynthObject("yellow", "box", 0.05, np.full(n, 0.4), np.full(n, 0.3), np.full(n, 0.2))
+    box = ScriptedObject("yellow", "box", 0.05, np.full(n, 0.4), np.full(n, 0.3), np.full(n, 0.2))
     scene.objects = [box]
     xs = np.linspace(0.3, 0.5, n)
     scene.robots[1] = np.column_stack([xs, np.full(n, 0.27), np.zeros(n)])
-    path = write_video(tmp_path / "corner.mp4", Renderer(scene, default_profile()).frames(), 30)
-    tracks = track_video(path)
+    tracks = track_video(scene.write(tmp_path / "corner.mp4"))
     (track,) = [o for o in tracks.objects if o.colour == "yellow"]
     assert track.valid.all() and track.partial.any()
     assert np.max(np.hypot(track.x - 0.4, track.y - 0.3)) < 0.003

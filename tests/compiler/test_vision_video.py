@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from lfdc.compiler.vision import default_profile, track_video
-from lfdc.compiler.vision.synthetic import Renderer, demo_scene, write_video
 from lfdc.compiler.vision.video import VideoReader
 from lfdc.errors import LfdcError, VideoError, VisionError
+from lfdc.sim.scripted import demo_scene, write_video
 
 av = pytest.importorskip("av")
 
@@ -33,8 +33,7 @@ def _h264(path: Path, frames: list[np.ndarray], fps: int = 30) -> Path:
 
 def test_h264_video_is_decoded_and_tracked(tmp_path: Path) -> None:
     scene = demo_scene(n_frames=30, n_robots=2)
-    frames = list(Renderer(scene, default_profile()).frames())
-    path = _h264(tmp_path / "phone.mp4", frames)
+    path = _h264(tmp_path / "phone.mp4", list(scene.frames()))
     assert av.open(str(path)).streams.video[0].codec_context.name == "h264"
     tracks = track_video(path)
     assert tracks.frame_count == 30
@@ -69,9 +68,7 @@ def test_garbage_file(tmp_path: Path) -> None:
 @pytest.mark.parametrize("keep", [0.5, 0.9])
 def test_truncated_file(tmp_path: Path, keep: float) -> None:
     scene = demo_scene(n_frames=40, n_robots=1)
-    full = write_video(
-        tmp_path / "full.avi", Renderer(scene, default_profile()).frames(), 30, "MJPG"
-    )
+    full = scene.write(tmp_path / "full.avi", "MJPG")
     data = full.read_bytes()
     cut = tmp_path / "cut.avi"
     cut.write_bytes(data[: int(len(data) * keep)])
@@ -94,13 +91,9 @@ def test_video_without_markers(tmp_path: Path) -> None:
 
 
 def test_table_corners_never_seen(tmp_path: Path) -> None:
-    scene = demo_scene(n_frames=10, n_robots=2)
-    r = Renderer(scene, default_profile())
-    frames = []
-    for i in range(10):
-        f = r.frame(i)
+    frames = list(demo_scene(n_frames=10, n_robots=2).frames())
+    for f in frames:
         f[380:, :120] = 128  # the lower-left corner marker is always covered
-        frames.append(f)
     p = write_video(tmp_path / "nocorner.mp4", iter(frames), 30)
     with pytest.raises(
         VisionError, match=r"nocorner\.mp4: table corner markers .* never all seen"

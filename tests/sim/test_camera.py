@@ -132,3 +132,37 @@ def test_hand_occluder_is_seeded_covers_the_scene_and_keeps_the_fast_path(
     later = replace(state, time_s=state.time_s + 1.5)
     assert not np.array_equal(cam.render_clean(later), cam.render_clean(state))
     assert plain.spec.effects.hand_occluder is False
+
+
+def test_a_scripted_hand_is_drawn_where_it_is_told_on_the_fast_path(
+    setup: tuple[World, OverheadCamera],
+) -> None:
+    from lfdc.sim.camera import hand_polygon
+    from lfdc.sim.scene import EffectsSpec
+
+    world, _ = setup
+    spec = world.scene.camera.model_copy(update={"effects": EffectsSpec.strong(5)})
+    cam, ref = OverheadCamera(spec, world.scene.table), OverheadCamera(spec, world.scene.table)
+    plain = OverheadCamera(spec, world.scene.table)
+    state = world.state()
+    hand = hand_polygon(np.array([0.40, 0.30]), 0.5)
+    frame = cam.render(state, hand)
+    assert np.array_equal(frame, ref.render_reference(state, hand))
+    diff = np.abs(frame.astype(int) - plain.render(state).astype(int)).max(axis=2) > 40
+    ys, xs = np.nonzero(diff)
+    centre = project(np.linalg.inv(cam.homography_table_to_pixel), [[xs.mean(), ys.mean()]])[0]
+    assert np.hypot(*(centre - [0.40, 0.30])) < 0.01
+
+
+def test_scripted_scenes_film_their_poses_and_leave_out_hidden_robots() -> None:
+    from lfdc.sim.scripted import demo_scene
+
+    scene = demo_scene(n_frames=4, n_robots=2)
+    scene.hidden = {1: [2]}
+    states = list(scene.states())
+    assert [s.robot_ids for s in states] == [(0, 1), (0, 1), (0,), (0, 1)]
+    np.testing.assert_array_equal(states[3].robot_poses, [scene.robots[0][3], scene.robots[1][3]])
+    assert len(states[0].zones) == 1 and len(states[0].objects) == 3
+    cam = scene.camera()
+    found = detector().detectMarkers(cv2.cvtColor(cam.render(states[2]), cv2.COLOR_BGR2GRAY))[1]
+    assert sorted(found.ravel().tolist()) == [0, *CORNER_MARKER_IDS.values()]
