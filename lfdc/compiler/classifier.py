@@ -48,6 +48,7 @@ class SegmentClassifier:
 
     tree: Any
     manifest: dict[str, Any]
+    stored: bytes | None = None  # the pickle it was loaded from, saved again as it was
 
     @property
     def id(self) -> str:
@@ -186,9 +187,11 @@ def train(
 def save(classifier: SegmentClassifier, folder: str | os.PathLike[str]) -> Path:
     """Write ``folder/tree.pkl`` and ``folder/manifest.json`` (atomically, model first)."""
     out = Path(folder)
-    if isinstance(classifier.tree, FittedTree):
-        raise ClassifierError("a classifier read by the quick reader cannot be saved")
-    blob = pickle.dumps(classifier.tree, protocol=5)
+    blob = classifier.stored
+    if blob is None:
+        if isinstance(classifier.tree, FittedTree):
+            raise ClassifierError("a tree read by the quick reader is saved from its pickle")
+        blob = pickle.dumps(classifier.tree, protocol=5)
     manifest = dict(classifier.manifest, sha256=hashlib.sha256(blob).hexdigest())
     atomic_write_bytes(out / MODEL_FILE, blob)
     atomic_write_text(out / MANIFEST_FILE, json.dumps(manifest, indent=2, sort_keys=True) + "\n")
@@ -234,7 +237,7 @@ def load(
         raise ClassifierError(
             f"{path}: {MODEL_FILE} is not a stored decision tree: {exc}"
         ) from None
-    model = SegmentClassifier(tree, manifest)
+    model = SegmentClassifier(tree, manifest, blob)
     if set(manifest["transitions"]) != {"start", *model.labels}:
         raise ClassifierError(f"{path}: its transition table does not match its labels")
     return model
