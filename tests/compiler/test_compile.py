@@ -5,6 +5,7 @@ Ground truth is read here only to score the result, never by the compiler.
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 from dataclasses import replace
@@ -235,3 +236,21 @@ def test_an_intruder_seen_only_after_the_robots_stopped_still_compiles(compiled:
     (seg,) = again.task.segments
     frame = {k.id: k.frame for k in again.task.keypoints}
     assert frame[seg.end] >= frame[seg.start] >= n - 15
+
+
+def test_the_camera_profile_says_how_big_the_robots_are(compiled: dict, tmp_path: Path) -> None:
+    """Another lab's robots: a larger body in the profile makes every robot-object gap
+    smaller by half the difference, and the task file records the size it was compiled with."""
+    from lfdc.compiler.vision import default_profile
+    from lfdc.robot import DEFAULT_ROBOT
+
+    video, default = compiled["intruder_attack"]
+    assert default.task.compiled_with.robot_size_m == DEFAULT_ROBOT.size_m
+    profile = default_profile()
+    profile.robots.body_size_m = DEFAULT_ROBOT.size_m + 0.01
+    bigger = compile_video(video, profile=profile)
+    assert bigger.task.compiled_with.robot_size_m == pytest.approx(0.05)
+    far = np.isfinite(default.signals.gap) & (default.signals.gap > 0.05)
+    shrink = default.signals.gap[far] - bigger.signals.gap[far]
+    assert shrink.min() >= 0.005 - 1e-9 and shrink.max() <= 0.005 * math.sqrt(2) + 1e-9
+    assert "robot_size_m: 0.05" in bigger.save(tmp_path / "task.yaml").read_text()

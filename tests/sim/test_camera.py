@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
+from lfdc.markers import aruco_dictionary
 from lfdc.sim.camera import OverheadCamera, project
 from lfdc.sim.generate import generate_scene
 from lfdc.sim.scene import CORNER_MARKER_IDS
@@ -19,7 +20,7 @@ def detector() -> cv2.aruco.ArucoDetector:
     params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_CONTOUR
     params.perspectiveRemoveIgnoredMarginPerCell = 0.3
     params.errorCorrectionRate = 1.0
-    return cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50), params)
+    return cv2.aruco.ArucoDetector(aruco_dictionary("DICT_4X4_50"), params)
 
 
 @pytest.fixture(scope="module")
