@@ -42,6 +42,12 @@ def size_class_of(size_m: float) -> SizeClass:
 
 
 class StrictModel(BaseModel):
-    """Base of every file model: unknown keys are errors, values are validated on assignment."""
+    """Base of every file model: unknown keys are errors, values are validated on assignment.
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+    Numbers must be finite: a NaN or ``.inf`` length, time or pose means nothing physical.
+    (Booleans standing in for numbers are refused when a file is read: ``lfdc.dsl.strict``.)
+    """
+
+    model_config = ConfigDict(
+        extra="forbid", validate_assignment=True, frozen=False, allow_inf_nan=False
+    )

@@ -16,7 +16,6 @@ import types
 import typing
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, TypeVar
 
 import pydantic
@@ -24,6 +23,8 @@ from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.error import MarkedYAMLError
 
+from lfdc.dsl import limits
+from lfdc.dsl.strict import bool_problems
 from lfdc.errors import FileFormatError
 from lfdc.suggest import did_you_mean
 
@@ -76,6 +77,7 @@ def _yaml() -> YAML:
 
 def parse_yaml_text(text: str, filename: str, error_cls: type[FileFormatError]) -> Any:
     """Parse YAML text into ruamel's commented tree; syntax errors name their line."""
+    limits.check_yaml_limits(text, filename, error_cls)
     try:
         return _yaml().load(text)
     except MarkedYAMLError as exc:
@@ -95,15 +97,9 @@ def read_yaml(
 
 
 def read_text(path: str | os.PathLike[str], error_cls: type[FileFormatError]) -> str:
-    """A text file's contents; a missing or unreadable file is a one-line ``error_cls``."""
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise error_cls([f"{path}: no such file"]) from None
-    except IsADirectoryError:
-        raise error_cls([f"{path}: is a folder, not a file"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise error_cls([f"{path}: cannot read: {exc}"]) from None
+    """A text file's contents; a missing, special, oversized or unreadable file is one
+    ``error_cls`` line (see :func:`lfdc.dsl.limits.read_text`)."""
+    return limits.read_text(path, error_cls)
 
 
 def parse_yaml_fast(text: str, filename: str, error_cls: type[FileFormatError]) -> Any:
@@ -114,6 +110,7 @@ def parse_yaml_fast(text: str, filename: str, error_cls: type[FileFormatError]) 
     """
     import yaml
 
+    limits.check_yaml_limits(text, filename, error_cls)
     try:
         return yaml.compose(text, Loader=yaml.CSafeLoader)
     except yaml.MarkedYAMLError as exc:
@@ -160,7 +157,20 @@ def _yaml_node_to_plain(node: Any) -> Any:
         return [_yaml_node_to_plain(v) for v in node.value]
     if _YAML_CONSTRUCTOR is None:
         _YAML_CONSTRUCTOR = yaml.constructor.SafeConstructor()
-    return _YAML_CONSTRUCTOR.construct_object(node)
+    try:
+        return _YAML_CONSTRUCTOR.construct_object(node)
+    except (yaml.YAMLError, ValueError, TypeError, OverflowError) as exc:
+        # An unknown tag (!!python/object), a 5,000-digit int, a bad !!binary or date.
+        raise _ScalarError(node.start_mark, str(getattr(exc, "problem", None) or exc)) from None
+
+
+class _ScalarError(Exception):
+    """A scalar that cannot become a value, at its mark (turned into a Diagnostic)."""
+
+    def __init__(self, mark: Any, problem: str) -> None:
+        super().__init__(problem)
+        self.mark = mark
+        self.problem = problem
 
 
 def node_position(doc: Any, loc: Sequence[int | str]) -> tuple[int, int]:
@@ -321,13 +331,27 @@ def validate_document(
     """Validate an already parsed document against ``model``."""
     if doc is None:
         raise error_cls([Diagnostic(filename, 1, 1, "", "file is empty")])
-    plain = to_plain(doc)
+    try:
+        plain = to_plain(doc)
+    except _ScalarError as exc:
+        line, col = exc.mark.line + 1, exc.mark.column + 1
+        raise error_cls(
+            [Diagnostic(filename, line, col, "", f"YAML value: {exc.problem}")]
+        ) from None
     if not isinstance(plain, dict):
         raise error_cls([Diagnostic(filename, 1, 1, "", "top level must be a mapping")])
+    strict = [
+        Diagnostic(filename, *node_position(doc, loc), format_loc(loc), message)
+        for loc, message in bool_problems(plain, model)
+    ]
     try:
-        return model.model_validate(plain)
+        result = model.model_validate(plain)
     except pydantic.ValidationError as exc:
-        raise error_cls(diagnostics_from_validation(exc, model, doc, filename)) from None
+        found = set(diagnostics_from_validation(exc, model, doc, filename)) | set(strict)
+        raise error_cls(sorted(found, key=lambda d: (d.line, d.col, d.field, d.message))) from None
+    if strict:
+        raise error_cls(strict)
+    return result
 
 
 def to_plain(node: Any) -> Any:
