@@ -75,7 +75,7 @@ def bool_problems(value: Any, annotation: Any, loc: Loc = ()) -> Iterator[tuple[
             inner = args[0] if origin is list or len(args) == 1 else args[min(i, len(args) - 1)]
             yield from bool_problems(item, inner, (*loc, i))
     elif origin is dict and isinstance(value, dict):
-        args = typing.get_args(annotation)
-        if len(args) == 2:
+        key_value = typing.get_args(annotation)
+        if len(key_value) == 2:
             for key, item in value.items():
-                yield from bool_problems(item, args[1], (*loc, key))
+                yield from bool_problems(item, key_value[1], (*loc, key))
