@@ -18,6 +18,7 @@ import networkx as nx
 from lfdc.dsl import entities as ent
 from lfdc.dsl.goals import goal_references
 from lfdc.dsl.graph import Keypoint, Segment, TaskGraph
+from lfdc.dsl.sanity import sanity_problems
 from lfdc.skills_lib.registry import SkillRegistry
 from lfdc.suggest import did_you_mean
 
@@ -48,6 +49,7 @@ def check_task(task: TaskGraph, registry: SkillRegistry) -> list[Problem]:
     problems: list[Problem] = []
     for check in (_family, _duplicate_ids, _references, _keypoint_order, _skills, _graph):
         problems.extend(check(task, registry))
+    problems.extend(sanity_problems(task))
     return problems
 
 

@@ -7,7 +7,7 @@ matches its kind and attributes. ``demo_*`` fields are provenance only.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
@@ -33,7 +33,9 @@ class Role(StrictModel):
     id: str
     description: str = ""
     robots: RobotCount = RobotCount()
-    demo_robots: list[int] = Field(default_factory=list, description="marker ids in the demo")
+    demo_robots: list[Annotated[int, Field(ge=0)]] = Field(
+        default_factory=list, description="marker ids in the demo"
+    )
 
 
 class ObjectEntity(StrictModel):
