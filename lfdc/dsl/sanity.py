@@ -105,7 +105,7 @@ def _robot_counts(task: TaskGraph) -> Iterator[Problem]:
     from lfdc.sim.scene import MAX_ROBOTS
 
     most, where = MAX_ROBOTS, "the simulator"
-    if task.family in FAMILIES:
+    if task.family is not None and task.family in FAMILIES:
         family = FAMILIES.get(task.family)
         if family.max_robots < most:
             most, where = family.max_robots, f"a {family.name} scene"
