@@ -40,6 +40,10 @@ class UnknownSkillError(LfdcError, KeyError):
         return str(self.args[0]) if self.args else ""
 
 
+class OutputError(LfdcError, OSError):
+    """An output cannot be written where asked (it is an input, a folder, or not writable)."""
+
+
 class VideoError(LfdcError, OSError):
     """A video cannot be opened, decoded or written."""
 

@@ -11,6 +11,15 @@ from typing import Annotated
 
 import typer
 
+from lfdc.cli.options import (
+    LEGACY_SEED_MODULUS,
+    MAX_TRAIN_STEPS,
+    MAX_TRIALS,
+    check_outputs,
+    seed_option,
+)
+from lfdc.sim.scene import MAX_ROBOTS
+
 baseline_app = typer.Typer(
     help="The paper's naive-SAC baseline with hand-made rewards (intruder_attack, leader_follower).",
     no_args_is_help=True,
@@ -20,12 +29,17 @@ baseline_app = typer.Typer(
 @baseline_app.command("train")
 def train(
     family: Annotated[str, typer.Argument(help="intruder_attack or leader_follower")],
-    out: Annotated[Path, typer.Option("-o", "--out", help="model to write (.zip)")],
-    robots: Annotated[int, typer.Option("--robots", min=2, max=10)] = 3,
+    out: Annotated[
+        Path, typer.Option("-o", "--out", help="model to write (.zip; folders created)")
+    ],
+    robots: Annotated[int, typer.Option("--robots", min=2, max=MAX_ROBOTS)] = 3,
     steps: Annotated[
-        int, typer.Option("--steps", min=1, help="env steps (10 Hz control)")
+        int,
+        typer.Option("--steps", min=1, max=MAX_TRAIN_STEPS, help="env steps (10 Hz control)"),
     ] = 40_000,
-    seed: Annotated[int, typer.Option("--seed", help="SAC and training-scene seed")] = 0,
+    seed: Annotated[
+        int, seed_option("SAC and training-scene seed (any integer)", LEGACY_SEED_MODULUS)
+    ] = 0,
 ) -> None:
     """Train SAC (MLP 64x64) on random scenes of FAMILY and save the model with its budget."""
     from rich.console import Console
@@ -35,6 +49,7 @@ def train(
     from lfdc.runtime.baseline.train import TrainConfig, train_baseline
 
     check_family(family)
+    check_outputs([], [out])
     config = TrainConfig(family=family, robots=robots, steps=steps, seed=seed)
     with Progress(console=Console(stderr=True), transient=True) as bar:
         job = bar.add_task(f"{family} x{robots}: env steps", total=steps)
@@ -51,9 +66,11 @@ def train(
 @baseline_app.command("eval")
 def eval_(
     model: Annotated[Path, typer.Argument(help="model written by 'lfdc baseline train'")],
-    trials: Annotated[int, typer.Option("--trials", min=1)] = 30,
-    seed: Annotated[int, typer.Option("--seed", help="trial i runs on scene seed seed+i")] = 0,
-    json_out: Annotated[Path | None, typer.Option("--json", help="write results here")] = None,
+    trials: Annotated[int, typer.Option("--trials", min=1, max=MAX_TRIALS)] = 30,
+    seed: Annotated[int, seed_option("trial i runs on scene seed seed+i (any integer)")] = 0,
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="write results here (folders created)")
+    ] = None,
 ) -> None:
     """Run the model on TRIALS unseen random scenes, judged by the runtime's success checks."""
     from rich.console import Console
@@ -62,6 +79,7 @@ def eval_(
 
     from lfdc.runtime.baseline.train import evaluate_baseline
 
+    check_outputs([model], [json_out])
     console = Console()
     with Progress(console=Console(stderr=True), transient=True) as bar:
         job = bar.add_task("trials", total=trials)

@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from lfdc.cli.options import LEGACY_SEED_MODULUS, seed_option
+
 classifier_app = typer.Typer(
     help="Train and inspect the segment-skill classifier.", no_args_is_help=True
 )
@@ -29,10 +31,13 @@ def compile(
         str | None, typer.Option("--name", help="task name (default: inferred)")
     ] = None,
 ) -> None:
-    """Compile a demonstration video into a task file."""
+    """Compile a demonstration video into a task file (missing output folders are created)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from lfdc.cli.options import check_outputs
     from lfdc.compiler.compile import compile_video
+
+    check_outputs([video, profile], [output, timeline, debug_video, tracks_out])
 
     prof = None
     if profile is not None:
@@ -79,24 +84,31 @@ def train_classifier(
     record_per_task: Annotated[
         int,
         typer.Option(
-            "--record-per-task", help="first record this many demos of each task into --demos"
+            "--record-per-task",
+            min=0,
+            max=100_000,
+            help="first record this many demos of each task into --demos",
         ),
     ] = 0,
     record_strong_per_task: Annotated[
         int,
         typer.Option(
             "--record-strong-per-task",
+            min=0,
+            max=100_000,
             help="and this many more through a poor camera (EffectsSpec.strong), so the tree "
             "learns segments as noise, blur and uneven light show them",
         ),
     ] = 0,
     seed: Annotated[
         int,
-        typer.Option(
-            help="seed of the tree; recorded demos use seeds seed*1000+1000+i (poor camera: +500)"
+        seed_option(
+            "seed of the tree (any integer); recorded demos use seeds seed*1000+1000+i "
+            "(poor camera: +500)",
+            LEGACY_SEED_MODULUS,
         ),
     ] = 0,
-    version: Annotated[int, typer.Option(help="version to store it as")] = 7,
+    version: Annotated[int, typer.Option(min=1, help="version to store it as")] = 7,
     output: Annotated[
         Path | None,
         typer.Option("-o", "--output", help="folder to write (default: the skill library)"),

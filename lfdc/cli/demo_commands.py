@@ -7,7 +7,9 @@ from typing import Annotated
 
 import typer
 
+from lfdc.cli.options import MAX_TRIALS, check_outputs, seed_option
 from lfdc.errors import LfdcError
+from lfdc.sim.scene import MAX_ROBOTS
 
 demo_app = typer.Typer(
     help="Record demonstration videos (with ground truth beside them).", no_args_is_help=True
@@ -33,16 +35,25 @@ def list_tasks() -> None:
 def record(
     task: Annotated[str, typer.Argument(help="Task family, see 'lfdc demo list'.")],
     out: Annotated[
-        Path, typer.Option("-o", "--out", help="Video file (.mp4), or a folder with --count.")
+        Path,
+        typer.Option(
+            "-o",
+            "--out",
+            help="Video file (.mp4), or a folder with --count (missing folders are created).",
+        ),
     ],
     robots: Annotated[
         int | None,
-        typer.Option("--robots", min=1, max=10, help="Robot count (task default if unset)."),
+        typer.Option(
+            "--robots", min=1, max=MAX_ROBOTS, help="Robot count (task default if unset)."
+        ),
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Scene, teleoperator and camera seed.")] = 0,
+    seed: Annotated[int, seed_option("Scene, teleoperator and camera seed (any integer).")] = 0,
     count: Annotated[
         int | None,
-        typer.Option("--count", min=1, help="Record this many demos into the folder OUT."),
+        typer.Option(
+            "--count", min=1, max=MAX_TRIALS, help="Record this many demos into the folder OUT."
+        ),
     ] = None,
     clean: Annotated[
         bool, typer.Option("--clean", help="No camera effects (noise, blur, light, tilt).")
@@ -66,6 +77,9 @@ def record(
     if count is None:
         if out.suffix.lower() != ".mp4":
             raise LfdcError(f"{out}: the video must be an .mp4 file (use --count N for a folder)")
+        from lfdc.sim.groundtruth import truth_path_for
+
+        check_outputs([], [out, truth_path_for(out)])
         with Progress(TextColumn("{task.description}"), BarColumn(), transient=True) as bar:
             bar.add_task(f"recording {task} seed {seed}", total=None)
             path = record_demo(task, seed, robots, out, effects=effects)
@@ -79,7 +93,13 @@ def record(
         return
     if out.suffix:
         raise LfdcError(f"{out}: with --count, -o must be a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    check_outputs([], [out], folders=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        from lfdc.files import cannot_write
+
+        raise cannot_write(out, exc) from None
     done, candidate = 0, seed
     columns = (
         TextColumn("{task.description}"),

@@ -11,6 +11,9 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from lfdc.cli.options import MAX_TRIALS, MAX_WORKERS, check_outputs, seed_option
+from lfdc.sim.scene import MAX_ROBOTS
+
 if TYPE_CHECKING:
     from lfdc.dsl.graph import TaskGraph
 
@@ -32,12 +35,14 @@ def run(
     scene_file: Annotated[
         Path | None, typer.Option("--scene", help="scene file; default: a random one")
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="seed of the random scene")] = 0,
+    seed: Annotated[int, seed_option("seed of the random scene (any integer)")] = 0,
     robots: Annotated[
-        int | None, typer.Option("--robots", min=1, max=10, help="robots in the random scene")
+        int | None,
+        typer.Option("--robots", min=1, max=MAX_ROBOTS, help="robots in the random scene"),
     ] = None,
     record: Annotated[
-        Path | None, typer.Option("--record", help="write the overhead view to this .mp4")
+        Path | None,
+        typer.Option("--record", help="write the overhead view to this .mp4 (folders created)"),
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="no live progress line")] = False,
 ) -> None:
@@ -53,6 +58,9 @@ def run(
     from lfdc.sim.generate import generate_scene
     from lfdc.sim.scene import load_scene
 
+    check_outputs([task_file, scene_file], [record])
+    if record is not None and record.suffix.lower() != ".mp4":
+        raise LfdcError(f"{record}: the video must be an .mp4 file")
     task = _load_checked(task_file)
     if scene_file is not None:
         if robots is not None:
@@ -101,14 +109,20 @@ def run(
 
 def eval_(
     task_file: Annotated[Path, typer.Argument(help="task file (.yaml)")],
-    trials: Annotated[int, typer.Option("--trials", min=1, help="number of trials")] = 30,
-    seed: Annotated[int, typer.Option("--seed", help="trial i runs on scene seed seed+i")] = 0,
+    trials: Annotated[
+        int, typer.Option("--trials", min=1, max=MAX_TRIALS, help="number of trials")
+    ] = 30,
+    seed: Annotated[int, seed_option("trial i runs on scene seed seed+i (any integer)")] = 0,
     robots: Annotated[
-        int | None, typer.Option("--robots", min=1, max=10, help="robots in every scene")
+        int | None,
+        typer.Option("--robots", min=1, max=MAX_ROBOTS, help="robots in every scene"),
     ] = None,
-    json_out: Annotated[Path | None, typer.Option("--json", help="write results here")] = None,
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="write results here (folders created)")
+    ] = None,
     workers: Annotated[
-        int | None, typer.Option("--workers", min=1, help="processes; default: one per core")
+        int | None,
+        typer.Option("--workers", min=1, max=MAX_WORKERS, help="processes; default: one per core"),
     ] = None,
 ) -> None:
     """Run TASK on many random scenes of its family, in parallel, and report the success rate."""
@@ -118,6 +132,7 @@ def eval_(
 
     from lfdc.runtime.evaluate import evaluate
 
+    check_outputs([task_file], [json_out])
     task = _load_checked(task_file)
     console = Console()
     with Progress(console=Console(stderr=True), transient=True) as bar:
@@ -160,6 +175,7 @@ class _Recorder:
         import cv2
 
         from lfdc.errors import LfdcError, VideoError
+        from lfdc.files import cannot_write
         from lfdc.sim.camera import OverheadCamera
 
         if out.suffix.lower() != ".mp4":
@@ -167,8 +183,11 @@ class _Recorder:
         self.out = out
         cam_spec, table = scene.camera, scene.table  # type: ignore[attr-defined]
         self.camera = OverheadCamera(cam_spec, table)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp.mp4", dir=out.parent)
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp.mp4", dir=out.parent)
+        except OSError as exc:
+            raise cannot_write(out, exc) from None
         os.close(fd)
         self.tmp = Path(tmp)
         size = (cam_spec.width_px, cam_spec.height_px)
@@ -188,9 +207,15 @@ class _Recorder:
     def close(self) -> None:
         import os
 
+        from lfdc.files import cannot_write
+
         self.writer.release()
-        os.chmod(self.tmp, 0o644)
-        os.replace(self.tmp, self.out)
+        try:
+            os.chmod(self.tmp, 0o644)
+            os.replace(self.tmp, self.out)
+        except OSError as exc:
+            self.tmp.unlink(missing_ok=True)
+            raise cannot_write(self.out, exc) from None
 
     def abort(self) -> None:
         self.writer.release()

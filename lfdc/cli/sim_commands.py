@@ -9,7 +9,10 @@ from typing import Annotated
 
 import typer
 
+from lfdc.cli.options import MAX_VIEW_SECONDS, bounded_float, check_outputs, seed_option
 from lfdc.errors import LfdcError, VideoError
+from lfdc.files import cannot_write
+from lfdc.sim.scene import MAX_ROBOTS
 
 sim_app = typer.Typer(help="Scenes and the simulator.", no_args_is_help=True)
 
@@ -17,13 +20,17 @@ sim_app = typer.Typer(help="Scenes and the simulator.", no_args_is_help=True)
 @sim_app.command("generate")
 def generate(
     task: Annotated[str, typer.Argument(help="Task family, see 'lfdc demo list'.")],
-    out: Annotated[Path, typer.Option("-o", "--out", help="Scene file to write (.yaml).")],
-    seed: Annotated[int, typer.Option("--seed")] = 0,
-    robots: Annotated[int | None, typer.Option("--robots", min=1, max=10)] = None,
+    out: Annotated[
+        Path, typer.Option("-o", "--out", help="Scene file to write (.yaml; folders created).")
+    ],
+    seed: Annotated[int, seed_option("Scene seed (any integer).")] = 0,
+    robots: Annotated[int | None, typer.Option("--robots", min=1, max=MAX_ROBOTS)] = None,
 ) -> None:
     """Write a random scene of TASK (same seed, same scene)."""
     from lfdc.sim.generate import generate_scene
     from lfdc.sim.scene import save_scene
+
+    check_outputs([], [out])
 
     save_scene(generate_scene(task, seed, robots), out)
     typer.echo(f"wrote {out}")
@@ -32,9 +39,16 @@ def generate(
 @sim_app.command("view")
 def view(
     scene_file: Annotated[Path, typer.Argument(help="Scene file (.yaml).")],
-    out: Annotated[Path, typer.Option("-o", "--out", help="Video to write (.mp4).")],
+    out: Annotated[
+        Path, typer.Option("-o", "--out", help="Video to write (.mp4; folders created).")
+    ],
     seconds: Annotated[
-        float, typer.Option("--seconds", min=0.0, help="Simulated time with robots idle.")
+        float,
+        typer.Option(
+            "--seconds",
+            callback=bounded_float(0.0, MAX_VIEW_SECONDS),
+            help=f"Simulated time with robots idle (0 to {MAX_VIEW_SECONDS:g} s).",
+        ),
     ] = 3.0,
     demo: Annotated[
         bool, typer.Option("--demo", help="Drive the scene's task with its demonstrator.")
@@ -42,7 +56,7 @@ def view(
     truth: Annotated[
         Path | None, typer.Option("--truth", help="Replay the poses of a .truth.json run.")
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Teleoperator seed for --demo.")] = 0,
+    seed: Annotated[int, seed_option("Teleoperator seed for --demo (any integer).")] = 0,
 ) -> None:
     """Render a scene (idle, demonstrated, or replayed from a run's poses) to an mp4."""
     import cv2
@@ -52,12 +66,16 @@ def view(
     from lfdc.sim.scene import load_scene
     from lfdc.sim.world import World, WorldState
 
-    scene = load_scene(scene_file)
+    check_outputs([scene_file, truth], [out])
     if out.suffix.lower() != ".mp4":
         raise LfdcError(f"{out}: the video must be an .mp4 file")
+    scene = load_scene(scene_file)
     cam = OverheadCamera(scene.camera, scene.table)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp.mp4", dir=out.parent)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp.mp4", dir=out.parent)
+    except OSError as exc:
+        raise cannot_write(out, exc) from None
     os.close(fd)
     size = (scene.camera.width_px, scene.camera.height_px)
     writer = cv2.VideoWriter(tmp, cv2.VideoWriter.fourcc(*"mp4v"), scene.camera.fps, size)
@@ -101,8 +119,11 @@ def view(
                 world.step(per_frame)
                 frames += 1
         writer.release()
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, out)
+        try:
+            os.chmod(tmp, 0o644)
+            os.replace(tmp, out)
+        except OSError as exc:
+            raise cannot_write(out, exc) from None
     except BaseException:
         writer.release()
         Path(tmp).unlink(missing_ok=True)

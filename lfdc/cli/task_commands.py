@@ -41,13 +41,16 @@ def validate(
 
 def schema(
     output: Annotated[
-        Path | None, typer.Option("-o", "--output", help="write here instead of stdout")
+        Path | None,
+        typer.Option("-o", "--output", help="write here instead of stdout (folders created)"),
     ] = None,
 ) -> None:
     """Write the JSON Schema of task files (generated from the models)."""
+    from lfdc.cli.options import check_outputs
     from lfdc.dsl.taskfile import task_schema_text
     from lfdc.files import atomic_write_text
 
+    check_outputs([], [output])
     text = task_schema_text()
     if output is None:
         typer.echo(text, nl=False)
@@ -59,15 +62,18 @@ def schema(
 def inspect(
     task_file: Annotated[Path, typer.Argument(help="task file to summarise")],
     graph: Annotated[
-        Path | None, typer.Option("--graph", help="draw the segment graph to this PNG")
+        Path | None,
+        typer.Option("--graph", help="draw the segment graph to this PNG (folders created)"),
     ] = None,
 ) -> None:
     """Summarise a task file: roles, keypoints and segments, and optionally draw its graph."""
     from rich.console import Console
 
+    from lfdc.cli.options import check_outputs
     from lfdc.dsl.summary import render_summary
     from lfdc.dsl.taskfile import load_task
 
+    check_outputs([task_file], [graph])
     doc = load_task(task_file)
     render_summary(doc.task, Console())
     if graph is not None:

@@ -41,13 +41,26 @@ ArucoDictName = Literal[
 ]
 ObjectKind = Literal["object", "intruder", "leader"]
 PosFloat = Annotated[float, Field(gt=0)]
-NonNegFloat = Annotated[float, Field(ge=0)]
 Point = tuple[float, float]
 
 # Largest robot id a marker may carry; 46..49 are the table corner markers.
 MAX_ROBOT_ID = 39
 # Most robots one scene holds: the table's room and the control loop's rate (bench_world).
 MAX_ROBOTS = 10
+# Most objects and zones: a table top crowded past this leaves no room to push.
+MAX_OBJECTS = 40
+MAX_ZONES = 20
+# Largest table side: past it the camera's pixels per metre drop below a readable marker.
+MAX_TABLE_SIDE_M = 5.0
+# Camera frame rates a video file and the 60 Hz physics can carry (a frame every 1..60 steps).
+MIN_CAMERA_FPS = 1.0
+MAX_CAMERA_FPS = 240.0
+# Heaviest object: a pushed box on a table top, 300x the default.
+MAX_MASS_KG = 50.0
+# Latest time (s) an intruder appears or a leader starts: an hour of simulated time.
+MAX_START_S = 3600.0
+# Fastest leader: 100x a robot's top speed would be no leader to follow.
+MAX_LEADER_SPEED_MPS = 15.0
 CORNER_MARKER_IDS: dict[str, int] = {
     "lower_left": 46,
     "lower_right": 47,
@@ -67,15 +80,15 @@ def _check_colour(value: str) -> str:
 class TableSpec(StrictModel):
     """The table top: its size and the walls standing at its edge."""
 
-    width_m: PosFloat = 0.80
-    height_m: PosFloat = 0.60
-    wall_thickness_m: PosFloat = 0.02
+    width_m: Annotated[float, Field(gt=0, le=MAX_TABLE_SIDE_M)] = 0.80
+    height_m: Annotated[float, Field(gt=0, le=MAX_TABLE_SIDE_M)] = 0.60
+    wall_thickness_m: Annotated[float, Field(gt=0, le=MAX_TABLE_SIDE_M)] = 0.02
 
 
 class EffectsSpec(StrictModel):
     """Camera imperfections, all drawn from ``seed`` so a video can be made again bit for bit."""
 
-    seed: int = 0
+    seed: Annotated[int, Field(ge=0)] = 0
     noise_sigma: Annotated[float, Field(ge=0, le=50)] = 0.0
     blur_sigma_px: Annotated[float, Field(ge=0, le=5)] = 0.0
     # Fraction of brightness lost across the image by a linear light gradient.
@@ -105,7 +118,7 @@ class CameraSpec(StrictModel):
 
     width_px: Annotated[int, Field(ge=32, le=4096)] = 640
     height_px: Annotated[int, Field(ge=32, le=4096)] = 480
-    fps: PosFloat = 30.0
+    fps: Annotated[float, Field(ge=MIN_CAMERA_FPS, le=MAX_CAMERA_FPS)] = 30.0
     margin_px: Annotated[int, Field(ge=0, le=400)] = 40
     dictionary: ArucoDictName = "DICT_4X4_50"
     effects: EffectsSpec = EffectsSpec()
@@ -136,8 +149,8 @@ class LeaderPath(StrictModel):
 
     waypoints: Annotated[list[Point], Field(min_length=2)] | None = None
     circle: CirclePath | None = None
-    speed_mps: PosFloat = 0.04
-    start_s: NonNegFloat = 0.0
+    speed_mps: Annotated[float, Field(gt=0, le=MAX_LEADER_SPEED_MPS)] = 0.04
+    start_s: Annotated[float, Field(ge=0, le=MAX_START_S)] = 0.0
     loop: bool = False
 
     @model_validator(mode="after")
@@ -171,7 +184,7 @@ class ObjectSpec(StrictModel):
     colour: ColourName
     # Box side, cylinder diameter, or equilateral triangle side (m).
     size_m: PosFloat
-    mass_kg: PosFloat = 0.15
+    mass_kg: Annotated[float, Field(gt=0, le=MAX_MASS_KG)] = 0.15
     # Coulomb coefficient against the table (also used between bodies).
     friction: Annotated[float, Field(ge=0, le=2)] = 0.4
     x: float
@@ -179,7 +192,7 @@ class ObjectSpec(StrictModel):
     theta: float = 0.0
     # A white dot towards the object's +theta side, so a camera can see its heading.
     marked: bool = False
-    appear_s: NonNegFloat = 0.0
+    appear_s: Annotated[float, Field(ge=0, le=MAX_START_S)] = 0.0
     path: LeaderPath | None = None
 
     @field_validator("colour")
@@ -217,13 +230,13 @@ class Scene(StrictModel):
 
     version: Literal[1] = 1
     task: str | None = None  # a task family's name (lfdc.sim.families)
-    seed: int = 0
+    seed: Annotated[int, Field(ge=0)] = 0
     table: TableSpec = TableSpec()
     camera: CameraSpec = CameraSpec()
     robot_defaults: RobotModel = RobotModel()
-    robots: list[RobotSpec] = Field(default_factory=list)
-    objects: list[ObjectSpec] = Field(default_factory=list)
-    zones: list[ZoneSpec] = Field(default_factory=list)
+    robots: list[RobotSpec] = Field(default_factory=list, max_length=MAX_ROBOTS)
+    objects: list[ObjectSpec] = Field(default_factory=list, max_length=MAX_OBJECTS)
+    zones: list[ZoneSpec] = Field(default_factory=list, max_length=MAX_ZONES)
 
     def robot_params(self, robot: RobotSpec) -> RobotModel:
         """The robot's own parameters, or the scene's defaults."""
