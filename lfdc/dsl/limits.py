@@ -27,6 +27,9 @@ MAX_COLLECTION_ITEMS = 100_000
 MAX_ALIASES = 1_000
 # Nodes once every alias is expanded: a 5,000-segment task file has about 150,000.
 MAX_NODES = 2_000_000
+# Nodes the aliases add, all together: a few shared goals or poses are tens of nodes; a
+# "billion laughs" file reaches this after a handful of its thousands of aliases.
+MAX_ALIAS_NODES = 100_000
 
 
 def read_text(path: str | os.PathLike[str], error_cls: type[FileFormatError]) -> str:
@@ -93,7 +96,7 @@ def check_yaml_limits(text: str, filename: str, error_cls: type[FileFormatError]
 
     sizes: dict[str, int] = {}
     stack: list[_Open] = []
-    aliases = 0
+    aliases = alias_nodes = 0
 
     def add(event: Any, nodes: int, anchor: str | None) -> None:
         if anchor is not None:
@@ -106,11 +109,7 @@ def check_yaml_limits(text: str, filename: str, error_cls: type[FileFormatError]
         if top.items > 2 * MAX_COLLECTION_ITEMS:  # a mapping's keys and values both count
             fail(top.mark, f"more than {MAX_COLLECTION_ITEMS:,} items in one list or mapping")
         if top.nodes > MAX_NODES:
-            fail(
-                event.start_mark,
-                f"more than {MAX_NODES:,} nodes once aliases are expanded "
-                f"(the most lfdc reads; nested aliases multiply)",
-            )
+            fail(event.start_mark, f"more than {MAX_NODES:,} nodes (the most lfdc reads)")
 
     try:
         for event in yaml.parse(text, Loader=yaml.CSafeLoader):
@@ -131,6 +130,13 @@ def check_yaml_limits(text: str, filename: str, error_cls: type[FileFormatError]
                     inside = any(o.anchor == event.anchor for o in stack)
                     what = "refers to a node that contains it" if inside else "is not defined"
                     fail(event.start_mark, f"alias '*{event.anchor}' {what}")
+                alias_nodes += sizes[event.anchor]
+                if alias_nodes > MAX_ALIAS_NODES:
+                    fail(
+                        event.start_mark,
+                        f"aliases expand to more than {MAX_ALIAS_NODES:,} nodes "
+                        "(the most lfdc reads; nested aliases multiply)",
+                    )
                 add(event, sizes[event.anchor], None)
     except yaml.YAMLError:
         return  # a syntax error: the parser proper reports it at its place
