@@ -24,6 +24,10 @@ from typer.testing import CliRunner
 from lfdc.cli import app
 from lfdc.errors import LfdcError
 
+# As `lfdc` itself does (lfdc.cli.main): OpenCV and FFmpeg keep their warnings to themselves.
+os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+
 # refused: exit 1; usage: exit 2 naming ``option``; ok: exit 0; any: 0 or 1 (a random
 # mutation may leave the input valid, or make a task that simply fails).
 Expect = Literal["refused", "usage", "ok", "any"]

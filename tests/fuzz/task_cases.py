@@ -177,12 +177,16 @@ def _dump(task: dict[str, Any]) -> str:
     return yaml.safe_dump(task, sort_keys=False, width=4096)
 
 
-def task_commands(kind: str, path: Path, folder: Path, expect: str) -> list[Case]:
-    """The reading commands on one task file: validate, inspect, run, eval (outputs named)."""
+def task_commands(
+    kind: str, path: Path, folder: Path, expect: str, draw: bool = True
+) -> list[Case]:
+    """The reading commands on one task file: validate, inspect (drawing its graph when
+    ``draw``: inspect reads the schema, not the semantic checks), run, eval."""
     graph, results = folder / "graph.png", folder / "results.json"
+    inspect = ["inspect", str(path), *(["--graph", str(graph)] if draw else [])]
     return [
         Case(kind, ["validate", str(path)], expect, [path]),  # type: ignore[arg-type]
-        Case(kind, ["inspect", str(path), "--graph", str(graph)], "any", [path], [graph]),
+        Case(kind, inspect, "any", [path], [graph]),
         Case(kind, ["run", str(path), "--quiet"], expect, [path]),  # type: ignore[arg-type]
         Case(
             kind,
@@ -201,7 +205,7 @@ def sanity_case(rng: random.Random, folder: Path, name: str | None = None) -> li
     SANITY_BREAKS[name](task, rng)
     path = folder / f"task_{name}.yaml"
     path.write_text(_dump(task))
-    return task_commands(f"task:{name}", path, folder, "refused")
+    return task_commands(f"task:{name}", path, folder, "refused", draw=False)
 
 
 # --- YAML that costs time or memory to read ------------------------------------------------
