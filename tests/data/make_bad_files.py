@@ -223,6 +223,63 @@ CASES: dict[str, tuple[str, str, list[str]]] = {
         "learn:\n  - skill: push@1\n    segments: [s_push]\nedges:\n",
         ["41:16: learn[0].segments[0]: unknown segment 's_push'"],
     ),
+    "distance_past_the_table": (
+        "distance_m: 0.1}",
+        "distance_m: 100}",
+        [
+            "38:45: segments[2].goal.distance_m: 100 m: longer than the 0.8 x 0.6 m table (at most 1 m)"
+        ],
+    ),
+    "distance_infinite": (
+        "distance_m: 0.1}",
+        "distance_m: .inf}",
+        ["38:45: segments[2].goal.distance_m: Input should be a finite number"],
+    ),
+    "robot_count_past_the_simulator": (
+        "robots: {min: 1, max: 2}",
+        "robots: {min: 1000000000}",
+        ["6:16: entities.roles[0].robots.min: 1000000000 robots: the simulator holds at most 10"],
+    ),
+    "demo_robots_repeated": (
+        "    - id: helper\n",
+        "    - id: helper\n      demo_robots: [0, 0, 0]\n",
+        [
+            "8:24: entities.roles[1].demo_robots[1]: demo robot 0 is listed twice (also in this role)",
+            "8:27: entities.roles[1].demo_robots[2]: demo robot 0 is listed twice (also in this role)",
+        ],
+    ),
+    "demo_robot_negative": (
+        "    - id: helper\n",
+        "    - id: helper\n      demo_robots: [-1]\n",
+        ["8:21: entities.roles[1].demo_robots[0]: Input should be greater than or equal to 0"],
+    ),
+    "timeout_is_a_boolean": (
+        "distance_m: 0.1}\n",
+        "distance_m: 0.1}\n    timeout_s: true\n",
+        ["39:5: segments[2].timeout_s: Input should be a number, not true"],
+    ),
+    "empty_segment": (
+        "    start: k0\n    end: k1\n    goal: {type: contact, object: box, toward: goal}",
+        "    start: k0\n    end: k0\n    goal: {type: contact, object: box, toward: goal}",
+        [
+            "23:5: segments[0].end: segment 's_approach' starts and ends at boundary keypoint 'k0': it spans nothing; end it at a later keypoint"
+        ],
+    ),
+    "billion_laughs": (
+        BASE,
+        "".join(
+            f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}" if i else "lol"] * 9) + "]\n"
+            for i in range(9)
+        ),
+        [
+            "6:10: aliases expand to more than 100,000 nodes (the most lfdc reads; nested aliases multiply)"
+        ],
+    ),
+    "nested_too_deep": (
+        BASE,
+        "task: " + "[" * 40 + "]" * 40 + "\n",
+        ["1:38: nested deeper than 32 levels"],
+    ),
 }
 
 
