@@ -12,7 +12,17 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-ORDER = ["validate", "world", "vision", "planner", "executor", "compiler", "behaviour", "baseline"]
+ORDER = [
+    "validate",
+    "world",
+    "vision",
+    "planner",
+    "executor",
+    "compiler",
+    "behaviour",
+    "baseline",
+    "fuzz",
+]
 
 
 def main() -> int:

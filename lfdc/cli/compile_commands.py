@@ -117,10 +117,12 @@ def train_classifier(
     """Train the segment classifier from labelled segments of recorded demos."""
     from rich.progress import track
 
+    from lfdc.cli.options import check_outputs
     from lfdc.compiler import classifier as clf
     from lfdc.compiler.labelled import label_demo, label_sequences, training_matrix
     from lfdc.errors import LfdcError
 
+    check_outputs([demos], [output], folders=True)
     if record_per_task or record_strong_per_task:
         from lfdc.sim.demonstrators.record import record_demo
         from lfdc.sim.families import FAMILIES
