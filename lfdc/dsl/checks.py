@@ -11,26 +11,16 @@ from __future__ import annotations
 import itertools
 from collections import defaultdict
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
 
 import networkx as nx
 
 from lfdc.dsl import entities as ent
+from lfdc.dsl.diagnostics import Loc, Problem
 from lfdc.dsl.goals import goal_references
 from lfdc.dsl.graph import Keypoint, Segment, TaskGraph
+from lfdc.dsl.sanity import sanity_problems
 from lfdc.skills_lib.registry import SkillRegistry
 from lfdc.suggest import did_you_mean
-
-Loc = tuple[int | str, ...]
-
-
-@dataclass(frozen=True)
-class Problem:
-    """A semantic problem at ``loc`` in the task file."""
-
-    loc: Loc
-    message: str
-
 
 # Which kinds of entity each goal field may name.
 _GOAL_FIELD_KINDS: dict[str, frozenset[str]] = {
@@ -49,6 +39,7 @@ def check_task(task: TaskGraph, registry: SkillRegistry) -> list[Problem]:
     checks = (_family, _duplicate_ids, _references, _keypoint_order, _skills, _capabilities, _graph)
     for check in checks:
         problems.extend(check(task, registry))
+    problems.extend(sanity_problems(task))
     return problems
 
 
