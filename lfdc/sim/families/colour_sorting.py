@@ -13,11 +13,16 @@ from typing import Any
 
 import numpy as np
 
-from lfdc.sim.demonstrators.base import IDLE, Demonstrator, Program
+from lfdc.sim.demonstrators.base import IDLE, ROBOT_HALF_M, Demonstrator, Program, Tick
 from lfdc.sim.families.registry import SceneParts, TaskFamily
 from lfdc.sim.placement import COLOURS, Placer, robots_in
 from lfdc.sim.scene import ObjectSpec, ZoneSpec
 from lfdc.sim.success import Rollout, Verdict, all_sorted
+
+# A waiting robot keeps out of the pushed object's lane: from this far behind the object, as
+# wide as the object and a turning robot plus this margin either side.
+LANE_BEHIND_M = 0.08
+LANE_MARGIN_M = 0.02
 
 
 def generate(rng: np.random.Generator, placer: Placer, n: int, seed: int) -> SceneParts:
@@ -97,7 +102,7 @@ class ColourSorting(Demonstrator):
     def program(self, i: int) -> Program:
         for oid in self.queue.get(i, []):
             while self.order[self.turn] != oid:
-                yield IDLE, None, None
+                yield self.keep_clear(i)
             goal = self._goal(oid)
 
             def done(oid: str = oid) -> bool:
@@ -109,6 +114,34 @@ class ColourSorting(Demonstrator):
             yield from self.push(i, oid, where, 0.0, done, speed=0.05)
             yield from self.detach_and_retreat(i, oid, back_m=0.05)
             self.turn += 1
+        while self.turn < len(self.order):  # the others' pushes still to come
+            yield self.keep_clear(i)
+
+    def keep_clear(self, i: int) -> Tick:
+        """One tick of waiting: still, unless the robot stands where the partner must get
+        past (close round the object being pushed, or in its lane from just behind it to its
+        zone); then it backs out of the way, as a person clears the way for a partner."""
+        oid = self.order[self.turn]
+        c, goal = self.obj(oid)[:2], self._goal(oid)
+        d = goal - c
+        length = float(np.hypot(*d))
+        if length < 1e-6:
+            return IDLE, None, None
+        d = d / length
+        n = np.array([-d[1], d[0]])
+        p = self.pose(i)[:2]
+        along, across = float((p - c) @ d), float((p - c) @ n)
+        half_width = self.specs[oid].size_m / 2 + ROBOT_HALF_M * math.sqrt(2) + LANE_MARGIN_M
+        if not (-LANE_BEHIND_M <= along <= length + half_width and abs(across) < half_width):
+            return IDLE, None, None
+        side = 1.0 if across >= 0 else -1.0
+        aim = p + n * side * (half_width - abs(across) + LANE_MARGIN_M)
+        w, h = self.scene.table.width_m, self.scene.table.height_m
+        margin = ROBOT_HALF_M * 2
+        if not (margin <= aim[0] <= w - margin and margin <= aim[1] <= h - margin):
+            aim = p - n * side * (half_width + abs(across) + LANE_MARGIN_M)  # the other side
+        aim = np.clip(aim, margin, [w - margin, h - margin])
+        return self.teleop.goto(i, self.pose(i), aim, 0.08, tol_m=0.0), "retreat", oid
 
     def in_zone(self, oid: str, margin_m: float = 0.0) -> bool:
         c = self.obj(oid)[:2]
