@@ -90,16 +90,23 @@ def test_manifest_without_transitions_is_refused(tmp_path) -> None:
         clf.load(clf.save(model, tmp_path / "m"))
 
 
-def test_cli_trains_a_classifier_from_recorded_demos(tmp_path) -> None:
+def test_cli_trains_a_classifier_from_recorded_demos(tmp_path, demo_video) -> None:
+    import shutil
+
     from typer.testing import CliRunner
 
     from lfdc.cli import app
-    from lfdc.sim.demonstrators.record import record_demo
+    from lfdc.sim.groundtruth import truth_path_for
     from lfdc.sim.scene import EffectsSpec
 
     demos = tmp_path / "demos"
-    record_demo("intruder_attack", 1, None, demos / "a.mp4")
-    record_demo("intruder_attack", 2, None, demos / "b.mp4", effects=EffectsSpec.strong(2))
+    demos.mkdir()
+    for name, video in (
+        ("a.mp4", demo_video("intruder_attack", 1)),
+        ("b.mp4", demo_video("intruder_attack", 2, None, EffectsSpec.strong(2))),
+    ):
+        shutil.copy(video, demos / name)
+        shutil.copy(truth_path_for(video), truth_path_for(demos / name))
     out = tmp_path / "clf"
     res = CliRunner().invoke(
         app, ["classifier", "train", "--demos", str(demos), "-o", str(out), "--version", "9"]

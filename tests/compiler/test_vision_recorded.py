@@ -26,9 +26,9 @@ HEAVY = {
 }
 
 
-def _record(tmp: Path, task: str, effects: dict | None) -> tuple[Path, object]:
+def _record(demo_video, task: str, effects: dict | None) -> tuple[Path, object]:
     fx = scene_mod.EffectsSpec(**effects) if effects else None
-    video = demonstrators.record_demo(task, 1, None, tmp / f"{task}.mp4", effects=fx)
+    video = demo_video(task, 1, None, fx)
     return video, groundtruth.DemoGroundTruth.load(groundtruth.truth_path_for(video))
 
 
@@ -73,17 +73,17 @@ def _check(tracks: Tracks, truth, min_tracked: float) -> None:
     ids=["intruder-clean", "intruder-heavy", "transport-clean", "transport-heavy"],
 )
 def test_recorded_demo_meets_targets(
-    tmp_path: Path, task: str, effects: dict | None, min_tracked: float
+    tmp_path: Path, task: str, effects: dict | None, min_tracked: float, demo_video
 ) -> None:
-    video, truth = _record(tmp_path, task, effects)
+    video, truth = _record(demo_video, task, effects)
     tracks = track_video(video)
     _check(tracks, truth, min_tracked)
     back = Tracks.load(tracks.save(tmp_path / "t.npz"))
     assert back.frame_count == tracks.frame_count and len(back.objects) == len(tracks.objects)
 
 
-def test_calibration_file_and_per_frame_homography(tmp_path: Path) -> None:
-    video, truth = _record(tmp_path, "intruder_attack", None)
+def test_calibration_file_and_per_frame_homography(tmp_path: Path, demo_video) -> None:
+    video, truth = _record(demo_video, "intruder_attack", None)
     h_true = np.linalg.inv(np.asarray(truth.homography_table_to_pixel))
     cal = tmp_path / "cal.json"
     cal.write_text(json.dumps({"homography": (h_true / h_true[2, 2]).tolist()}))
@@ -97,9 +97,9 @@ def test_calibration_file_and_per_frame_homography(tmp_path: Path) -> None:
     assert tracks.meta["homography_mode"] == "per_frame"
 
 
-def test_marked_box_heading_is_absolute(tmp_path: Path) -> None:
+def test_marked_box_heading_is_absolute(tmp_path: Path, demo_video) -> None:
     """object_rotate paints a white dot towards +theta: the box's heading loses its pi/2 ambiguity."""
-    video, truth = _record(tmp_path, "object_rotate", None)
+    video, truth = _record(demo_video, "object_rotate", None)
     tracks = track_video(video)
     (o,) = truth.objects
     (t,) = [c for c in tracks.objects if c.colour == o.colour and c.kind == "object"]

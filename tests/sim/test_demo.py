@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from lfdc.sim.camera import project
-from lfdc.sim.demonstrators.record import record_demo, run_demo
+from lfdc.sim.demonstrators.record import run_demo
 from lfdc.sim.families import FAMILIES
 from lfdc.sim.generate import generate_scene
 from lfdc.sim.groundtruth import DemoGroundTruth, truth_path_for
@@ -50,9 +50,8 @@ def test_teleoperator_varies_with_seed() -> None:
 
 
 @pytest.fixture(scope="module")
-def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("demo") / "demo.mp4"
-    return record_demo("object_transport", 1, 2, out)
+def recorded(demo_video) -> Path:
+    return demo_video("object_transport", 1)  # the default 2 robots
 
 
 def test_video_decodes_with_markers_in_every_frame(recorded: Path) -> None:
@@ -110,7 +109,8 @@ def test_truth_file_content(recorded: Path) -> None:
     assert skills.index("transport") < skills.index("detach") < skills.index("retreat")
     begins = [c for c in truth.contacts if c.kind == "object_robot" and c.event == "begin"]
     assert begins and all(0 <= c.frame < truth.frame_count for c in truth.contacts)
-    assert sorted(p.name for p in recorded.parent.iterdir()) == ["demo.mp4", "demo.mp4.truth.json"]
+    left = sorted(p.name for p in recorded.parent.iterdir() if not p.name.endswith(".tracks.npz"))
+    assert left == [recorded.name, recorded.name + ".truth.json"]  # no temporary file left
 
 
 def test_cli_list_and_record_count(tmp_path: Path) -> None:
