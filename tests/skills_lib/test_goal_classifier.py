@@ -201,3 +201,69 @@ def test_a_rendered_frame_is_scored_through_its_view(saved) -> None:
         ),
         abs=0.02,
     )
+
+
+# --- a recorded, compiled demo ----------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def rotate_demo(tmp_path_factory: pytest.TempPathFactory):
+    """One recorded object-rotate demo, compiled from its pixels."""
+    from lfdc.compiler.compile import compile_video
+    from lfdc.sim.demonstrators.record import record_demo
+    from lfdc.skills_lib.learned.goal_demo import goal_demo_from_compile, learned_segment
+
+    video = record_demo("object_rotate", 704, None, tmp_path_factory.mktemp("demo") / "r.mp4")
+    result = compile_video(video)
+    seg = learned_segment(result.task)
+    return goal_demo_from_compile(video, result.task, result.tracks, seg)
+
+
+def test_a_compiled_rotate_demo_labels_frames_after_its_end_keypoint_as_goal(rotate_demo) -> None:
+    from lfdc.skills_lib.learned.goal_data import SampleCounts, demo_view, read_crops, real_frames
+    from lfdc.skills_lib.learned.goal_demo import check_demo_goal
+
+    demo = rotate_demo
+    assert check_demo_goal(demo) is None
+    start = demo.object_pose(demo.start_frame)
+    assert demo.view_centre_xy == (start[0], start[1]) and demo.view_heading_rad == start[2]
+    assert demo.goal_theta == pytest.approx(start[2] + math.pi, abs=1e-3)
+    picked = real_frames(demo, SampleCounts(), np.random.default_rng(0))
+    assert {k for _, k in picked.values()} == {"goal", "near", "early"}
+    for frame, (label, _) in picked.items():
+        assert (frame > demo.end_frame) == (label == 1)
+    # in the view, the box's white dot starts on the right and ends on the left
+    view = demo_view(demo, 0.08, 64)
+    first, last = read_crops(demo, [0, demo.frame_count - 1], view)
+    for crop, right in ((first, True), (last, False)):
+        _, xs = np.nonzero(colour_mask(crop, (255, 255, 255), 50)[16:48, 16:48])
+        assert (xs.mean() + 16 > 31.5) == right
+
+
+@pytest.mark.slow
+def test_a_classifier_trained_on_recorded_demos_scores_its_validation_demo(tmp_path: Path) -> None:
+    from lfdc.compiler.compile import compile_video
+    from lfdc.sim.demonstrators.record import record_demo
+    from lfdc.skills_lib.learned.goal_training import train_goal_classifier
+
+    videos = [
+        record_demo("object_rotate", s, None, tmp_path / f"r{s}.mp4") for s in (701, 703, 704, 705)
+    ]
+    task = compile_video(videos[0]).task
+    clf = train_goal_classifier(tmp_path, task, seed=0, settings=TrainSettings(steps=400))
+    val = clf.metrics["validation"]["real"]
+    assert val["accuracy"] >= 0.8 and val["false_positive_rate"] <= 0.1, clf.metrics
+    clf.save(tmp_path / "c")
+    assert GoalClassifier.load(tmp_path / "c").threshold == clf.threshold
+
+
+def test_importing_the_goal_classifier_does_not_import_torch() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, lfdc.skills_lib.learned.goal_training, lfdc.skills_lib.learned.goal_classifier;"
+        "print('torch' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

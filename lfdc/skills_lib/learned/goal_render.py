@@ -20,7 +20,7 @@ import numpy as np
 from lfdc.angles import wrap_angle
 from lfdc.robot import DEFAULT_ROBOT
 from lfdc.sim.camera import OverheadCamera
-from lfdc.sim.generate import default_camera
+from lfdc.sim.generate import COLOURS, default_camera
 from lfdc.sim.scene import ObjectSpec, TableSpec, ZoneSpec
 from lfdc.sim.world import WorldState
 from lfdc.skills_lib.learned.goal_demo import GoalDemo
@@ -39,6 +39,9 @@ NEAR_WINDOW_S = 3.0
 # JPEG quality range standing in for the demo videos' mp4v compression; half the rendered
 # frames are compressed, half stay raw like the frames the SAC reward reads.
 JPEG_QUALITY = (55, 95)
+# Rendered examples drawn with other palette colours for the object and zone: fifty demos
+# show only fifty colour pairs, and the env's scenes draw new ones.
+RECOLOUR_FRACTION = 0.5
 
 
 @dataclass(frozen=True)
@@ -76,6 +79,16 @@ def _scene_parts(demo: GoalDemo) -> tuple[TableSpec, ObjectSpec, tuple[ZoneSpec,
                 height_m=float(z.size_m[1]),
             ),
         )
+    return table, obj, zones
+
+
+def _recoloured(
+    parts: tuple[TableSpec, ObjectSpec, tuple[ZoneSpec, ...]], rng: np.random.Generator
+) -> tuple[TableSpec, ObjectSpec, tuple[ZoneSpec, ...]]:
+    """The same scene with the object and zone in random palette colours."""
+    table, obj, zones = parts
+    obj = obj.model_copy(update={"colour": str(rng.choice(COLOURS))})
+    zones = tuple(z.model_copy(update={"colour": str(rng.choice(COLOURS))}) for z in zones)
     return table, obj, zones
 
 
@@ -203,7 +216,10 @@ def render_examples(
         label = _label_of(demo, target)
         if label is None or label != (kind == "positive"):
             continue
-        frame = cam.render(_state(demo, parts, int(rng.choice(frames)), target))
+        drawn = parts
+        if rng.uniform() < RECOLOUR_FRACTION:
+            drawn = _recoloured(parts, rng)
+        frame = cam.render(_state(demo, drawn, int(rng.choice(frames)), target))
         if rng.uniform() < 0.5:
             q = int(rng.integers(*JPEG_QUALITY))
             ok, buf = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, q])

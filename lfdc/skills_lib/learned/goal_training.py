@@ -83,12 +83,17 @@ def split_by_demo(n_demos: int, fraction: float, seed: int) -> np.ndarray:
 
 
 def augment(crops: np.ndarray, rng: np.random.Generator, s: TrainSettings) -> np.ndarray:
-    """Shifted, brightened and noised copies (the camera's variations, not the goal's)."""
+    """Shifted, recoloured, brightened and noised copies (what varies, not the goal)."""
     n, h, w, _ = crops.shape
     p = s.shift_px
     padded = np.pad(crops, ((0, 0), (p, p), (p, p), (0, 0)), mode="edge")
     dx, dy = rng.integers(0, 2 * p + 1, (2, n))
-    out = np.stack([padded[i, dy[i] : dy[i] + h, dx[i] : dx[i] + w] for i in range(n)])
+    # a random channel order per crop: a demo's box and zone colours are one draw of the
+    # palette, and the goal is where the box lies, not which colour it is (grey stays grey)
+    perms = rng.permuted(np.tile(np.arange(3), (n, 1)), axis=1)
+    out = np.stack(
+        [padded[i, dy[i] : dy[i] + h, dx[i] : dx[i] + w][:, :, perms[i]] for i in range(n)]
+    )
     gain = rng.uniform(1 - s.brightness, 1 + s.brightness, (n, 1, 1, 1))
     offset = rng.uniform(-s.brightness, s.brightness, (n, 1, 1, 1)) * 255 * 0.5
     sigma = rng.uniform(0, s.noise_sigma, (n, 1, 1, 1))
