@@ -157,6 +157,12 @@ def run_task(task: str, k: int, args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
+def git(*cmd: str) -> str:
+    """Output of a git command in this checkout ('' when git is unavailable)."""
+    out = subprocess.run(["git", *cmd], capture_output=True, text=True, check=False)
+    return out.stdout.strip()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=TASKS)
@@ -172,14 +178,14 @@ def main() -> None:
     import torch
 
     t0 = time.perf_counter()
+    commit = git("rev-parse", "HEAD")  # the code measured: read before it runs
+    dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
     results = {task: run_task(task, TASKS.index(task), args) for task in args.tasks}
-    commit = subprocess.run(
-        ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=False
-    ).stdout.strip()
     out = {
         "benchmark": "goal_classifier",
         "when": utc_now(),
         "commit": commit,
+        "uncommitted_changes": dirty,
         "machine": machine_info(
             torch=torch.__version__, load_avg=list(__import__("os").getloadavg())
         ),
