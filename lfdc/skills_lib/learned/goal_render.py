@@ -36,9 +36,10 @@ HARD_REACH_RAD = math.radians(25.0)
 # Frames before the end keypoint within this time supply the pushers' poses of a push
 # about to end (the rest come from after it).
 NEAR_WINDOW_S = 3.0
-# JPEG quality range standing in for the demo videos' mp4v compression; half the rendered
-# frames are compressed, half stay raw like the frames the SAC reward reads.
+# JPEG quality range standing in for the demo videos' mp4v compression; this fraction of the
+# rendered frames is compressed, the rest stay raw like the frames the SAC reward reads.
 JPEG_QUALITY = (55, 95)
+JPEG_FRACTION = 0.5
 # Rendered examples drawn with other palette colours for the object and zone: fifty demos
 # show only fifty colour pairs, and the env's scenes draw new ones.
 RECOLOUR_FRACTION = 0.5
@@ -188,6 +189,15 @@ def _state(
     )
 
 
+def _compressed(frame: np.ndarray, quality: int) -> np.ndarray:
+    """The frame after a JPEG round trip at ``quality``."""
+    ok, buf = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:
+        return frame
+    out = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+    return frame if out is None else out
+
+
 def _source_frames(demo: GoalDemo) -> np.ndarray:
     """Frames whose robot poses the rendered examples borrow: a push ending, and after."""
     near = max(demo.start_frame, demo.end_frame - int(NEAR_WINDOW_S * demo.tracks.fps))
@@ -207,7 +217,9 @@ def render_examples(
         ("turned", "turned", "away") if demo.goal_theta is not None else ("short", "past", "away")
     )
     frames = _source_frames(demo)
-    crops, labels, kinds = [], [], []
+    crops: list[np.ndarray] = []
+    labels: list[int] = []
+    kinds: list[str] = []
     tries = 0
     while len(crops) < count and tries < 20 * count:
         tries += 1
@@ -220,10 +232,8 @@ def render_examples(
         if rng.uniform() < RECOLOUR_FRACTION:
             drawn = _recoloured(parts, rng)
         frame = cam.render(_state(demo, drawn, int(rng.choice(frames)), target))
-        if rng.uniform() < 0.5:
-            q = int(rng.integers(*JPEG_QUALITY))
-            ok, buf = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, q])
-            frame = cv2.imdecode(buf, cv2.IMREAD_COLOR) if ok else frame
+        if rng.uniform() < JPEG_FRACTION:
+            frame = _compressed(frame, int(rng.integers(*JPEG_QUALITY)))
         crops.append(view.crop(frame, h))
         labels.append(label)
         kinds.append(kind)
