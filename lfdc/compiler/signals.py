@@ -19,12 +19,6 @@ from lfdc.dsl.header import CompileSettings
 from lfdc.geometry import convex_polygon_distance, convex_polygon_gap
 from lfdc.series import true_runs
 
-TURNING_RAD_S = 0.25  # an object turning faster than this is moving
-SLOW_TURN_RAD_S = 0.025  # ... and, pushed, one turning faster than this over 2 s gives
-MAX_TURN_RAD_S = 7.5  # ... and no push turns one faster than this (pivoting: 5)
-PUSH_REACH_M = 0.05  # ... when a robot is this close to push it
-HIDE_MARGIN_FRAMES = 3  # frames either side of a hide whose sightings are suspect
-
 
 def fill_gaps(values: np.ndarray) -> np.ndarray:
     """Replace NaNs by the nearest valid value (held at both ends)."""
@@ -56,23 +50,25 @@ def speed(x: np.ndarray, y: np.ndarray, fps: float, half_window: int = 3) -> np.
     return np.hypot(np.gradient(xs), np.gradient(ys)) * fps
 
 
-def angular_speed(theta: np.ndarray, fps: float, half_window: int = 15) -> np.ndarray:
+def angular_speed(
+    theta: np.ndarray, fps: float, max_turn_rad_s: float, half_window: int = 15
+) -> np.ndarray:
     """|d theta / dt| (rad/s) over ``2 * half_window`` frames of a median-filtered angle.
 
     A contour's orientation is quantised by the pixel grid and bent by whatever touches the
     object (a zone's painted border of the same colour): it jumps by up to ~0.15 rad, for a
     few frames at a time, while the object stands still. The median removes short jumps and
-    the one-second difference spreads the rest below :data:`TURNING_RAD_S`, which a pushed
+    the one-second difference spreads the rest below ``object_turning_rad_s``, which a pushed
     turn (0.4 rad/s and more in the demonstrations) clears. A longer-lived jump (an outline
     joined by its zone's border for half a second, 18 degrees off) is faster than any push
-    turns a box, :data:`MAX_TURN_RAD_S`: such steps are taken out before the difference.
+    turns a box, ``max_turn_rad_s``: such steps are taken out before the difference.
     """
     n = len(theta)
     if n < 2:
         return np.zeros(n)
     th = median_filter(fill_gaps(theta), size=9, mode="nearest")
     step = np.diff(th)
-    step[np.abs(step) > MAX_TURN_RAD_S / fps] = 0.0
+    step[np.abs(step) > max_turn_rad_s / fps] = 0.0
     th = np.concatenate(([0.0], np.cumsum(step)))
     idx = np.arange(n)
     lo, hi = np.maximum(idx - half_window, 0), np.minimum(idx + half_window, n - 1)
@@ -128,9 +124,9 @@ def _before_first_sighting(valid: np.ndarray, lead_in: int) -> np.ndarray:
     return out
 
 
-def _widen(frames: np.ndarray) -> np.ndarray:
-    """``frames`` and the ``HIDE_MARGIN_FRAMES`` either side of each run of them."""
-    return binary_dilation(frames, iterations=HIDE_MARGIN_FRAMES) if frames.any() else frames
+def _widen(frames: np.ndarray, margin_frames: int) -> np.ndarray:
+    """``frames`` and the ``margin_frames`` either side of each run of them."""
+    return binary_dilation(frames, iterations=margin_frames) if frames.any() else frames
 
 
 def hysteresis(values: np.ndarray, on_below: float, off_above: float) -> np.ndarray:
@@ -211,7 +207,7 @@ def robot_object_gap(
 
 
 def follow_pushers(
-    xy: np.ndarray, hidden: np.ndarray, gap: np.ndarray, robot_xy: np.ndarray
+    xy: np.ndarray, hidden: np.ndarray, gap: np.ndarray, robot_xy: np.ndarray, push_reach_m: float
 ) -> bool:
     """Re-bridge, in place, each hide (``hidden`` run) an object moved across: it stood
     where it was last seen until a robot reached it, then went with that robot to where it
@@ -233,7 +229,7 @@ def follow_pushers(
         unit = move / dist
         best: tuple[float, np.ndarray] | None = None
         for j in range(robot_xy.shape[1]):
-            if not np.isfinite(gap[b, j]) or gap[b, j] > PUSH_REACH_M:
+            if not np.isfinite(gap[b, j]) or gap[b, j] > push_reach_m:
                 continue  # not by it when it was seen again
             # It starts to move once the robot has come as far as it was short of it.
             progress = (robot_xy[a - 1 : b + 1, j] - robot_xy[a - 1, j]) @ unit
@@ -335,8 +331,9 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
     # hold through them either way. A robot's contacts and proximity hold on through them
     # and through the robot's own hides, where its bridge drifts, but a contact made and
     # broken unseen stays: a robot may truly reach an object, or another robot, unseen.
-    held = [_widen(h) for h in hidden]
-    robot_held = [_widen(r.valid & ~r.observed) for r in robots]
+    margin = settings.hide_margin_frames
+    held = [_widen(h, margin) for h in hidden]
+    robot_held = [_widen(r.valid & ~r.observed, margin) for r in robots]
     # Before a robot is first seen (a hand over it from the start) its position is its first
     # sighting's, carried back: what it is near or touching then came about unseen, and is
     # dated to that sighting, not to frame 0 (unless it is seen within the lead-in).
@@ -357,20 +354,23 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         footprint = object_footprint(obj, oxy[:, k])
         for j in range(n_r):
             gap[:, j, k] = robot_object_gap(bodies[j], obj, oxy[:, k], footprint)
-        if follow_pushers(oxy[:, k], hidden[k], gap[:, :, k], rxy):
+        if follow_pushers(oxy[:, k], hidden[k], gap[:, :, k], rxy, settings.push_reach_m):
             footprint = object_footprint(obj, oxy[:, k])
             for j in range(n_r):
                 gap[:, j, k] = robot_object_gap(bodies[j], obj, oxy[:, k], footprint)
         v = speed(obj.x, obj.y, fps)
-        spin = angular_speed(oth[:, k], fps) if np.isfinite(oth[:, k]).any() else np.zeros(t)
+        max_turn = settings.max_turn_rad_s
+        spin = (
+            angular_speed(oth[:, k], fps, max_turn) if np.isfinite(oth[:, k]).any() else np.zeros(t)
+        )
         # A box turns, or creeps, only when pushed: its outline's angle flickering or its
         # centre drifting by a millimetre with no robot by it (a hand sweeping past, the
         # painted border of its zone) is not motion. Faster than ``motion_speed_mps`` it
         # moves whatever is near (a leader drives itself).
         gaps = np.where(np.isfinite(gap[:, :, k]), gap[:, :, k], np.inf)
-        pushed = gaps.min(axis=1, initial=np.inf) < PUSH_REACH_M
+        pushed = gaps.min(axis=1, initial=np.inf) < settings.push_reach_m
         slow = (v > settings.motion_speed_mps * settings.pushed_speed_ratio) | (
-            spin > TURNING_RAD_S
+            spin > settings.object_turning_rad_s
         )
         moving = debounce(
             ((slow & pushed) | (v > settings.motion_speed_mps)) & ovis[:, k], min_frames
@@ -378,11 +378,12 @@ def compute_signals(tracks: Tracks, settings: CompileSettings) -> Signals:
         # Two robots turning a heavy box at 3 degrees a second: no motion to start or stop
         # at a frame (its start is a blur over seconds, no keypoint), but the box gives
         # under the push, and the pushers' labels change with it. The contour's jitter,
-        # spread over two seconds, stays below SLOW_TURN_RAD_S.
+        # spread over two seconds, stays below ``slow_turn_rad_s``.
         giving = moving.copy()
         if np.isfinite(oth[:, k]).any():
-            creep = angular_speed(oth[:, k], fps, half_window=round(fps))
-            giving |= debounce((creep > SLOW_TURN_RAD_S) & pushed & ovis[:, k], min_frames)
+            creep = angular_speed(oth[:, k], fps, max_turn, half_window=round(fps))
+            slow_turn = creep > settings.slow_turn_rad_s
+            giving |= debounce(slow_turn & pushed & ovis[:, k], min_frames)
         omoving[:, k] = hold_through(moving, held[k])
         ogiving[:, k] = hold_through(giving, held[k])
 

@@ -58,4 +58,19 @@ class CompileSettings(StrictModel):
     pushed_speed_ratio: float = Field(
         default=0.5, gt=0, description="with a robot by it, this share of the motion speed moves"
     )
+    push_reach_m: float = Field(
+        default=0.05, gt=0, description="a robot this close to an object can be pushing it"
+    )
+    object_turning_rad_s: float = Field(
+        default=0.25, gt=0, description="an object turning faster than this, pushed, is moving"
+    )
+    slow_turn_rad_s: float = Field(
+        default=0.025, gt=0, description="a pushed object turning faster over 2 s is giving"
+    )
+    max_turn_rad_s: float = Field(
+        default=7.5, gt=0, description="no push turns an object faster (its outline jumped)"
+    )
+    hide_margin_frames: int = Field(
+        default=3, ge=0, description="frames either side of a hide whose sightings are suspect"
+    )
     classifier: str | None = Field(default=None, description="segment classifier name@version")

@@ -17,7 +17,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from lfdc.robot import DEFAULT_ROBOT
+from lfdc.robot import DEFAULT_ROBOT, RobotModel
 from lfdc.sim.camera import OverheadCamera, hand_polygon
 from lfdc.sim.scene import CameraSpec, EffectsSpec, ObjectSpec, TableSpec, ZoneSpec
 from lfdc.sim.world import WorldState
@@ -57,6 +57,7 @@ class ScriptedScene:
     hidden: dict[int, list[int]] = field(default_factory=dict)  # robot id -> frames not drawn
     hand_path: list[tuple[float, float] | None] = field(default_factory=list)  # per frame
     table: TableSpec = field(default_factory=TableSpec)
+    robot: RobotModel = field(default_factory=lambda: DEFAULT_ROBOT)  # every robot's body
 
     def camera(self) -> OverheadCamera:
         """The simulator's camera with this scene's effects (the hand is scripted, not its own)."""
@@ -85,7 +86,7 @@ class ScriptedScene:
             )
             for k, o in enumerate(o for o in self.objects if o.zone)
         )  # fmt: skip
-        robot = DEFAULT_ROBOT
+        robot = self.robot
         for i in range(self.n_frames):
             ids = [rid for rid in self.robots if i not in self.hidden.get(rid, ())]
             poses = np.array([self.robots[rid][i] for rid in ids], float).reshape(-1, 3)

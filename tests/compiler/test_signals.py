@@ -10,7 +10,6 @@ import numpy as np
 from lfdc.compiler.keypoints import _changes, find_keypoints
 from lfdc.compiler.segments import robot_segments
 from lfdc.compiler.signals import (
-    TURNING_RAD_S,
     angular_speed,
     compute_signals,
     debounce,
@@ -61,13 +60,14 @@ def test_hold_through_keeps_only_changes_seen_across_a_hide() -> None:
 def test_an_outline_jumping_for_half_a_second_is_not_a_turn() -> None:
     """A still box's outline joined by its zone's border reads 18 degrees off for 16 frames,
     twice; a box pivoting on a corner turns 22 degrees in 5 frames. Only the pivot turns."""
+    cfg = CompileSettings()
     theta = np.full(120, math.radians(-20.0))
     theta[30:46] = theta[60:76] = math.radians(-0.1)
-    assert angular_speed(theta, 30.0).max() < TURNING_RAD_S
+    assert angular_speed(theta, 30.0, cfg.max_turn_rad_s).max() < cfg.object_turning_rad_s
     pivot = np.full(120, math.radians(-3.0))
     pivot[60:] = math.radians(-25.0)
     pivot[60:65] = np.radians(np.linspace(-7.0, -25.0, 5))
-    assert angular_speed(pivot, 30.0)[62] > TURNING_RAD_S
+    assert angular_speed(pivot, 30.0, cfg.max_turn_rad_s)[62] > cfg.object_turning_rad_s
 
 
 def test_a_one_frame_glitch_is_not_motion() -> None:
