@@ -260,7 +260,57 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--out", type=Path, default=RESULTS)
     ap.add_argument("--compile-demo", default="object_transport:3:2", help="task:seed:robots")
+    ap.add_argument(
+        "--compile-only",
+        action="store_true",
+        help="time only lfdc compile against the bare pass, updating that entry of --out",
+    )
     args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as d:
+        results = {} if args.compile_only else tracking_cases(args, Path(d))
+        task, seed, robots = args.compile_demo.split(":")
+        versus = compile_vs_bare_pass(task, int(seed), int(robots), args.repeats, Path(d))
+        versus["load_average_1m"] = os.getloadavg()[0]
+        print(
+            f"lfdc compile, {versus['frames']} frames: median "
+            f"{np.median(versus['compile_end_to_end_s']):.2f} s end to end; bare pass "
+            f"{np.median(versus['bare_pass_loop_s']):.2f} s "
+            f"({np.median(versus['bare_pass_process_s']):.2f} s as a process)",
+            flush=True,
+        )
+    if args.compile_only:
+        report = json.loads(args.out.read_text())
+        report["compile_vs_bare_pass"] = versus
+    else:
+        report = {
+            "note": "fps: wall-clock, end to end (decode + both passes + tracking), best of "
+            "repeats; cpu_fps: frames per CPU-second of this process (all its threads) and "
+            "of the object detection process, less sensitive to other jobs on the 2 shared "
+            "cores; compile_vs_bare_pass: seconds, alternating runs of each",
+            "machine": {
+                "cpus": os.cpu_count(),
+                "load_average_1m_at_end": os.getloadavg()[0],
+                "python": platform.python_version(),
+                "opencv": cv2.__version__,
+            },
+            "resolution": [640, 480],
+            "video_fps": 30,
+            "cases": results,
+            "compile_vs_bare_pass": versus,
+        }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(report, indent=2) + "\n")
+    print(f"wrote {args.out}")
+
+
+def tracking_cases(args: argparse.Namespace, tmp: Path) -> dict[str, dict]:
+    """The tracking cases: simulator demos, then scripted scenes."""
+    results = {}
+    for task in ("object_transport", "intruder_attack", "colour_sorting"):
+        for fx_name, fx in (("clean", None), ("heavy", SIM_HEAVY)):
+            name = f"sim_{task}_{fx_name}"
+            results[name] = run_sim_case(task, fx, args.repeats, tmp)
+            _print(name, results[name])
     cases = {
         "clean": (EffectsSpec(), False),
         "tilted_noisy": (
@@ -269,50 +319,11 @@ def main() -> None:
         ),
         "heavy": (HEAVY_EFFECTS, True),
     }
-    results = {}
-    with tempfile.TemporaryDirectory() as d:
-        try:
-            import lfdc.sim.demonstrators  # noqa: F401
-
-            have_sim = True
-        except ImportError:
-            have_sim = False
-        if have_sim:
-            for task in ("object_transport", "intruder_attack", "colour_sorting"):
-                for fx_name, fx in (("clean", None), ("heavy", SIM_HEAVY)):
-                    name = f"sim_{task}_{fx_name}"
-                    results[name] = run_sim_case(task, fx, args.repeats, Path(d))
-                    _print(name, results[name])
-        for name, (fx, hand) in cases.items():
-            key = f"scripted_{name}"
-            results[key] = run_case(name, fx, hand, args.frames, args.robots, args.repeats, Path(d))
-            _print(key, results[key])
-        task, seed, robots = args.compile_demo.split(":")
-        versus = compile_vs_bare_pass(task, int(seed), int(robots), args.repeats, Path(d))
-        print(
-            f"lfdc compile {versus['frames']} frames: median {np.median(versus['compile_end_to_end_s']):.2f} s "
-            f"end to end, bare pass {np.median(versus['bare_pass_loop_s']):.2f} s "
-            f"({np.median(versus['bare_pass_process_s']):.2f} s as a process)",
-            flush=True,
-        )
-    report = {
-        "note": "fps: wall-clock, end to end (decode + both passes + tracking), best of "
-        "repeats; cpu_fps: frames per CPU-second of this process (all its threads) and "
-        "of the object detection process, less sensitive to other jobs on the 2 shared cores",
-        "machine": {
-            "cpus": os.cpu_count(),
-            "load_average_1m_at_end": os.getloadavg()[0],
-            "python": platform.python_version(),
-            "opencv": cv2.__version__,
-        },
-        "resolution": [640, 480],
-        "video_fps": 30,
-        "cases": results,
-        "compile_vs_bare_pass": versus,
-    }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(report, indent=2) + "\n")
-    print(f"wrote {args.out}")
+    for name, (fx, hand) in cases.items():
+        key = f"scripted_{name}"
+        results[key] = run_case(name, fx, hand, args.frames, args.robots, args.repeats, tmp)
+        _print(key, results[key])
+    return results
 
 
 def _print(name: str, r: dict) -> None:
