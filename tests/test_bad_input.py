@@ -60,6 +60,24 @@ def test_a_billion_laughs_file_is_refused_at_its_line_in_well_under_a_second(
 
 
 @pytest.mark.parametrize(
+    ("scalar", "message"),
+    [
+        ("9" * 5000, "Exceeds the limit (4300 digits)"),
+        ("!!python/object:os.system x", "could not determine a constructor"),
+        ("!!timestamp not-a-date", "cannot read 'not-a-date' as timestamp"),
+        ("!!int abc", "invalid literal for int()"),
+    ],
+    ids=["5000-digits", "python-tag", "bad-timestamp", "bad-int"],
+)
+def test_a_scalar_yaml_cannot_build_is_a_located_error(
+    scalar: str, message: str, tmp_path: Path
+) -> None:
+    path = _task(tmp_path, text=BASE_TASK.replace("timeout_s: 30.0", f"timeout_s: {scalar}"))
+    (problem,) = validate_task_file(path)
+    assert str(problem).startswith(f"{path}:43:16: YAML value: ") and message in str(problem)
+
+
+@pytest.mark.parametrize(
     "argv",
     [
         ["eval", "{t}", "--trials", "1", "--json", "{t}"],

@@ -159,9 +159,13 @@ def _yaml_node_to_plain(node: Any) -> Any:
         _YAML_CONSTRUCTOR = yaml.constructor.SafeConstructor()
     try:
         return _YAML_CONSTRUCTOR.construct_object(node)
-    except (yaml.YAMLError, ValueError, TypeError, OverflowError) as exc:
-        # An unknown tag (!!python/object), a 5,000-digit int, a bad !!binary or date.
-        raise _ScalarError(node.start_mark, str(getattr(exc, "problem", None) or exc)) from None
+    except Exception as exc:  # PyYAML's constructors fail every which way on a bad scalar
+        # An unknown tag (!!python/object), a 5,000-digit int, a bad !!binary or !!timestamp.
+        problem = str(getattr(exc, "problem", None) or exc)
+        if not isinstance(exc, yaml.YAMLError | ValueError):
+            tag = str(node.tag).rsplit(":", 1)[-1]
+            problem = f"cannot read {str(node.value)[:40]!r} as {tag}"
+        raise _ScalarError(node.start_mark, problem) from None
 
 
 class _ScalarError(Exception):

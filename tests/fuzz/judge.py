@@ -91,7 +91,7 @@ class Outcome:
             )
             if getattr(self, name)
         ]
-        detail = self.traceback or self.output[-600:]
+        detail = (self.traceback or self.output)[-1500:]
         return (
             f"{self.case.kind}: lfdc {' '.join(self.case.argv)} -> exit {self.exit_code} "
             f"in {self.seconds:.2f} s; {', '.join(problems)}\n{detail}"
