@@ -35,6 +35,7 @@ MUTANTS = 600
 PER_SCENE_CLASS = 20
 SCENE_MUTANTS = 100
 PER_VIDEO_CLASS = 10
+PER_PROFILE_CLASS = 10
 SEEDS = 40
 MIN_INPUTS = 2_000
 
@@ -87,6 +88,10 @@ def generate_and_run(folder: Path, rng: random.Random, scale: float) -> tuple[li
     for name in other_cases.VIDEO_BREAKS:
         for _ in range(_count(PER_VIDEO_CLASS, scale)):
             run(other_cases.video_case(rng, folder, video, name))
+            inputs += 1
+    for name in other_cases.PROFILE_BREAKS:
+        for _ in range(_count(PER_PROFILE_CLASS, scale)):
+            run(other_cases.profile_case(rng, folder, video, name))
             inputs += 1
     usage = other_cases.usage_cases(folder, task, scene)
     outputs = other_cases.output_cases(folder, task, scene, video)

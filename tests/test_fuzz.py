@@ -127,6 +127,16 @@ def test_broken_video_is_refused_by_compile(
     _check(other_cases.video_case(rng, _fresh(world, "video"), world["video"], name))
 
 
+@pytest.mark.parametrize("name", other_cases.PROFILE_BREAKS)
+@settings(max_examples=2, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+@given(rng=RANDOMS)
+def test_broken_camera_profile_is_refused_by_compile(
+    name: str, rng: random.Random, world: dict[str, Path]
+) -> None:
+    _check(other_cases.profile_case(rng, _fresh(world, "profile"), world["video"], name))
+
+
 def test_out_of_range_numbers_are_usage_errors_naming_the_option(world: dict[str, Path]) -> None:
     _check(other_cases.usage_cases(_fresh(world, "usage"), world["task"], world["scene"]))
 

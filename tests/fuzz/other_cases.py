@@ -159,6 +159,35 @@ def video_case(rng: random.Random, folder: Path, base: Path, name: str | None = 
     return [Case(f"video:{name}", argv, expect, [path], [out])]  # type: ignore[arg-type]
 
 
+PROFILE = (
+    Path(__file__).resolve().parents[2] / "lfdc" / "compiler" / "profiles" / "sim_overhead.yaml"
+)
+PROFILE_BREAKS = ("laughs", "deep", "nan", "bool", "garbage", "folder")
+
+
+def profile_case(rng: random.Random, folder: Path, video: Path, name: str) -> list[Case]:
+    """A camera profile no compile may read (``compile --profile``)."""
+    text = PROFILE.read_text()
+    path = folder / f"profile_{name}.yaml"
+    if name == "laughs":
+        path.write_text("a0: &a0 [" + ", ".join(["x"] * 10) + "]\n" + "".join(
+            f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]\n" for i in range(1, 8)
+        ))  # fmt: skip
+    elif name == "deep":
+        path.write_text("name: " + "[" * rng.randint(40, 900) + "\n")
+    elif name == "nan":
+        path.write_text(text.replace("width_m: 0.80", f"width_m: {rng.choice(['.nan', '.inf'])}"))
+    elif name == "bool":
+        path.write_text(text.replace("fps_hint: 30", "fps_hint: true"))
+    elif name == "garbage":
+        path.write_bytes(bytes(rng.getrandbits(8) for _ in range(rng.randint(1, 3000))))
+    else:
+        path.mkdir(exist_ok=True)
+    out = folder / "compiled.yaml"
+    argv = ["compile", str(video), "-o", str(out), "--profile", str(path)]
+    return [Case(f"profile:{name}", argv, "refused", [path, video], [out])]
+
+
 # --- command-line numbers ------------------------------------------------------------------
 
 
