@@ -65,3 +65,22 @@ def test_eval_writes_json(tmp_path: Path) -> None:
     data = json.loads(out.read_text())
     assert data["success_rate"] == 1.0 and len(data["trials"]) == 2
     assert "success rate 100.0%" in result.output
+
+
+def test_run_and_eval_of_an_unlearned_skill_stop_before_tick_0_with_the_advice(
+    tmp_path: Path,
+) -> None:
+    import subprocess
+    import sys
+
+    task = EXAMPLES / "object_transport.yaml"
+    for command in (["run", str(task), "--quiet"], ["eval", str(task), "--trials", "2"]):
+        proc = subprocess.run(
+            [sys.executable, "-m", "lfdc", *command, "--skills", str(tmp_path / "store")],
+            capture_output=True, text=True, timeout=120,
+        )  # fmt: skip
+        assert proc.returncode == 1, proc.stderr
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and "Traceback" not in proc.stderr
+        assert "skill 'transport@1' (segment 's_transport') is not learned yet" in lines[0]
+        assert f"lfdc learn {task} --demos DIR --skill transport" in lines[0]
