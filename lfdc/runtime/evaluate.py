@@ -20,8 +20,10 @@ from typing import Any
 
 from lfdc.dsl.graph import TaskGraph
 from lfdc.files import atomic_write_text
+from lfdc.runtime.camera_sensing import SensingKind
 from lfdc.runtime.trial import TrialResult, run_trial, task_family
 from lfdc.sim.generate import generate_scene
+from lfdc.sim.scene import FaultKind
 from lfdc.skills_lib.registry import SkillRegistry
 
 SEED_DERIVATION = "trial i uses scene seed = seed + i"
@@ -85,13 +87,15 @@ def _one(
     index: int,
     robots: int | None,
     registry: SkillRegistry | None = None,
+    sensing: SensingKind = "camera",
+    faults: tuple[FaultKind, ...] = (),
 ) -> TrialResult:
     scene_seed = trial_seed(seed, index)
     try:
         scene = generate_scene(family, scene_seed, robots)
     except Exception as exc:  # a scene that cannot be generated is this trial's error
         return TrialResult(index, scene_seed, robots or 0, "error", f"scene: {exc}", 0.0, 0.0)
-    return run_trial(task, scene, index=index, registry=registry)
+    return run_trial(task, scene, index=index, registry=registry, sensing=sensing, faults=faults)
 
 
 def evaluate(
@@ -104,21 +108,25 @@ def evaluate(
     task_file: str = "",
     on_result: Callable[[TrialResult], None] | None = None,
     registry: SkillRegistry | None = None,
+    sensing: SensingKind = "camera",
+    faults: tuple[FaultKind, ...] = (),
 ) -> EvalReport:
-    """Run ``trials`` randomised trials of ``task`` on scenes of its family."""
+    """Run ``trials`` randomised trials of ``task`` on scenes of its family, acting on
+    ``sensing`` and with ``faults`` drawn per trial from its scene seed."""
     family = task_family(task).name
     n_workers = max(1, min(workers or os.cpu_count() or 1, trials))
     t0 = time.perf_counter()
     results: list[TrialResult] = []
     if n_workers == 1:
         for i in range(trials):
-            results.append(_one(task, family, seed, i, robots, registry))
+            results.append(_one(task, family, seed, i, robots, registry, sensing, faults))
             if on_result is not None:
                 on_result(results[-1])
     else:
         with ProcessPoolExecutor(max_workers=n_workers) as pool:
             futures = [
-                pool.submit(_one, task, family, seed, i, robots, registry) for i in range(trials)
+                pool.submit(_one, task, family, seed, i, robots, registry, sensing, faults)
+                for i in range(trials)
             ]
             for future in as_completed(futures):
                 results.append(future.result())
@@ -134,6 +142,7 @@ def evaluate(
         wall_s=time.perf_counter() - t0,
         workers=n_workers,
         task_file=task_file,
+        extra={"sensing": sensing, "faults": list(faults)},
     )
 
 

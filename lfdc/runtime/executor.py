@@ -32,6 +32,7 @@ from lfdc.dsl.graph import Keypoint, Segment, TaskGraph
 from lfdc.errors import LfdcError, UnknownSkillError
 from lfdc.runtime.avoidance import give_way
 from lfdc.runtime.binding import Binding, bind
+from lfdc.runtime.camera_sensing import Sensed, Sensor, StateSensor
 from lfdc.runtime.contact_goals import zone_centres
 from lfdc.runtime.goals import WorldView
 from lfdc.runtime.resolvers import make_resolver
@@ -85,6 +86,7 @@ class Executor:
         config: ExecutorConfig | None = None,
         on_tick: Callable[[Executor], None] | None = None,
         on_step: Callable[[World], None] | None = None,
+        sensor: Sensor | None = None,
     ) -> None:
         self.task = task
         self.world = world
@@ -116,11 +118,17 @@ class Executor:
         self.zone_centres = zone_centres({z.id: z for z in world.scene.zones})
         self.table_size = (world.scene.table.width_m, world.scene.table.height_m)
         self.robot_index = {r: i for i, r in enumerate(world.robot_ids)}
+        self.sensor: Sensor = sensor or StateSensor()
         self.tracker = ObjectTracker(
-            world.object_poses(), moved_m=self.config.moved_m, trail_step_m=self.config.trail_step_m
+            {},
+            moved_m=self.config.moved_m,
+            trail_step_m=self.config.trail_step_m,
+            motion_eps_m=self.sensor.motion_eps_m,
         )
-        self.robot_hist: list[np.ndarray] = []
+        self.robot_hist: list[np.ndarray] = []  # robot poses as sensed (what the loop acts on)
+        self.true_robot_hist: list[np.ndarray] = []  # the simulator's, for the success check
         self.object_hist: list[np.ndarray] = []
+        self.seen_s = np.zeros(len(world.robot_ids))  # when each robot was last seen
         self.ticks = 0
         self._contact_since: dict[frozenset[str], float] = {}
 
@@ -137,12 +145,13 @@ class Executor:
     def _view(self) -> tuple[WorldView, Observation]:
         w = self.world
         now = w.time_s
-        rp = w.robot_poses()
+        sensed: Sensed = self.sensor.sense(w)
+        rp = sensed.robot_poses
+        self.seen_s[sensed.robot_seen] = now
         op = w.object_poses()
-        visible = w.object_visible()
-        self.tracker.update(now, op)
+        self.tracker.update(now, sensed.object_poses)
         robots = {r: rp[i] for i, r in enumerate(w.robot_ids)}
-        objects = {oid: op[oid] for oid in w.object_ids if visible[oid]}
+        objects = dict(sensed.object_poses)
         trails = self.tracker.trails()
         view = WorldView(
             now, robots, objects, self.objects, self.table_size, trails, self.zone_centres
@@ -157,6 +166,7 @@ class Executor:
             proximity_m={r: float(prox[i]) for i, r in enumerate(w.robot_ids)},
         )
         self.robot_hist.append(rp.copy())
+        self.true_robot_hist.append(w.robot_poses())
         self.object_hist.append(np.array([op[o] for o in w.object_ids]).reshape(-1, 3))
         return view, obs
 
@@ -238,6 +248,15 @@ class Executor:
             return f"robots {stuck} off target and moved under {self.config.stall_m * 1e3:.0f} mm in {self.config.stall_s:.1f} s (blocked?)"
         return None
 
+    def _unseen(self, run: SegmentRun, now: float) -> str | None:
+        """A robot of ``run`` the camera has not seen this attempt for ``unseen_s``."""
+        since = max(run.attempt_started_s, 0.0)
+        for r in run.robots:
+            last = max(float(self.seen_s[self.robot_index[r]]), since)
+            if now - last >= self.config.unseen_s:
+                return f"robot {r} unseen by the camera for {now - last:.1f} s (its marker hidden?)"
+        return None
+
     def _references_still(self, run: SegmentRun, now: float) -> bool:
         for _, ref in goal_references(run.segment.goal):
             oid = self.binding.objects.get(ref)
@@ -281,7 +300,9 @@ class Executor:
             err = run.resolver.errors_m(view)
             failure = f"timed out after {seg.timeout_s:.1f} s: robots still up to {err.max():.3f} m from their targets (tolerance {run.resolver.tolerance_m:.3f} m)"
         else:
-            failure = self._collision(run, view) or self._stalled(run, view)
+            failure = (
+                self._unseen(run, now) or self._collision(run, view) or self._stalled(run, view)
+            )
         if failure is not None:
             self._fail(run, failure, view)
             return {}
@@ -369,6 +390,7 @@ class Executor:
                 if run.active:
                     for r, (left, right) in self._tick_segment(run, view, obs).items():
                         wheels[self.robot_index[r]] = (left, right)
+            wheels[self.seen_s < self.world.time_s] = 0.0  # unseen robots wait to be seen
             if self.config.give_way:
                 wheels = give_way(self.robot_hist[-1], wheels, self.limits.wheel_base_m)
             failed = [r for r in self.runs.values() if r.state is SegmentState.FAILED]
@@ -423,7 +445,7 @@ class Executor:
         rollout = Rollout(
             dt_s=self.dt_s,
             robot_ids=tuple(w.robot_ids),
-            robot_poses=np.array(self.robot_hist).reshape(-1, len(w.robot_ids), 3),
+            robot_poses=np.array(self.true_robot_hist).reshape(-1, len(w.robot_ids), 3),
             object_ids=tuple(w.object_ids),
             object_poses=np.array(self.object_hist).reshape(-1, len(w.object_ids), 3),
             object_kinds=tuple(self.objects[o].kind for o in w.object_ids),

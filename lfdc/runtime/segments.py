@@ -31,6 +31,8 @@ class ExecutorConfig:
     moved_m: float = 0.003  # an object "starts moving" once this far from where it was
     trail_step_m: float = 0.002
     extra_time_s: float = 30.0  # waiting for triggers, on top of the segments' timeouts
+    # A robot unseen (camera sensing) is held still; this long unseen fails its segment.
+    unseen_s: float = 2.5
     give_way: bool = True  # right of way between robots (lfdc.runtime.avoidance)
 
 

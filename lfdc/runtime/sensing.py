@@ -39,17 +39,27 @@ class ObjectTracker:
         *,
         moved_m: float = 0.003,
         trail_step_m: float = 0.002,
+        motion_eps_m: float = MOTION_EPS_M,
     ) -> None:
         self.moved_m = moved_m
         self.trail_step_m = trail_step_m
+        self.motion_eps_m = motion_eps_m
         self.tracks = {
             oid: ObjectTrack(p[:2].copy(), p[:2].copy(), [p[:2].copy()]) for oid, p in poses.items()
         }
 
     def update(self, now: float, poses: Mapping[str, np.ndarray]) -> None:
+        """Record ``poses`` (the objects known now); an object first known now starts a
+        track where it is (a camera sees an object some ticks after it is there)."""
+        for oid, p in poses.items():
+            if oid not in self.tracks:
+                xy = np.asarray(p, dtype=float)[:2].copy()
+                self.tracks[oid] = ObjectTrack(xy, xy.copy(), [xy.copy()], last_motion_s=now)
         for oid, track in self.tracks.items():
+            if oid not in poses:
+                continue
             xy = np.asarray(poses[oid], dtype=float)[:2]
-            if np.linalg.norm(xy - track.last_xy) > MOTION_EPS_M:
+            if np.linalg.norm(xy - track.last_xy) > self.motion_eps_m:
                 track.last_motion_s = now
             track.last_xy = xy.copy()
             if track.moved_s is None and np.linalg.norm(xy - track.start_xy) > self.moved_m:
@@ -62,7 +72,9 @@ class ObjectTracker:
         return {oid: np.array(t.trail) for oid, t in self.tracks.items() if len(t.trail) > 1}
 
     def still_for(self, oid: str, now: float, seconds: float) -> bool:
-        """Whether ``oid`` has not moved for ``seconds``."""
+        """Whether ``oid`` has not moved for ``seconds`` (an object not known yet has not)."""
+        if oid not in self.tracks:
+            return False
         return now - self.tracks[oid].last_motion_s >= seconds
 
     def triggered(
@@ -85,10 +97,12 @@ class ObjectTracker:
         if keypoint.event == "leave":
             return all(o not in visible_poses for o in oids)
         if keypoint.event == "start_moving":
-            return all(self.tracks[o].moved_s is not None for o in oids)
+            return all(o in self.tracks and self.tracks[o].moved_s is not None for o in oids)
         if keypoint.event == "stop_moving":
             return all(
-                self.tracks[o].moved_s is not None and self.still_for(o, now, STILL_AFTER_S)
+                o in self.tracks
+                and self.tracks[o].moved_s is not None
+                and self.still_for(o, now, STILL_AFTER_S)
                 for o in oids
             )
         return True

@@ -14,9 +14,11 @@ from typing import Any, Literal
 
 from lfdc.dsl.graph import TaskGraph
 from lfdc.errors import LfdcError
+from lfdc.runtime.camera_sensing import SensingKind, make_sensor
 from lfdc.runtime.executor import ExecutionResult, Executor, ExecutorConfig
 from lfdc.sim.families import FAMILIES, TaskFamily
-from lfdc.sim.scene import Scene
+from lfdc.sim.faults import with_faults
+from lfdc.sim.scene import FaultKind, Scene
 from lfdc.sim.success import Verdict
 from lfdc.sim.world import World
 from lfdc.skills_lib.registry import SkillRegistry
@@ -82,24 +84,43 @@ def run_trial(
     on_tick: Callable[[Executor], None] | None = None,
     on_step: Callable[[World], None] | None = None,
     registry: SkillRegistry | None = None,
+    sensing: SensingKind = "camera",
+    faults: tuple[FaultKind, ...] = (),
 ) -> TrialResult:
     """Run ``task`` once on ``scene`` and judge it; never raises for a failed run.
 
     ``registry`` holds the skills it may run (default: the apriori skills only; a stored
-    learned skill comes from :func:`~lfdc.skills_lib.store.registry_with_store`)."""
+    learned skill comes from :func:`~lfdc.skills_lib.store.registry_with_store`).
+    ``sensing`` says what the executor acts on (:mod:`lfdc.runtime.camera_sensing`);
+    ``faults`` are drawn from the scene's seed (:func:`lfdc.sim.faults.with_faults`)."""
     t0 = time.perf_counter()
     family = task_family(task)
+    scene = with_faults(scene, faults)
     world = World(scene)
     try:
+        config = config or ExecutorConfig()
+        sensor = make_sensor(sensing, scene, config.control_every * world.dt)
         executor = Executor(
-            task, world, registry=registry, config=config, on_tick=on_tick, on_step=on_step
+            task,
+            world,
+            registry=registry,
+            config=config,
+            on_tick=on_tick,
+            on_step=on_step,
+            sensor=sensor,
         )
     except LfdcError as exc:  # binding or planning before the first tick
         return TrialResult(
             index, scene.seed, len(scene.robots), "error", str(exc), world.time_s,
             time.perf_counter() - t0,
         )  # fmt: skip
-    result = executor.run(raise_on_failure=False)
+    try:
+        result = executor.run(raise_on_failure=False)
+    except LfdcError as exc:  # the camera cannot see the table, say
+        return TrialResult(
+            index, scene.seed, len(scene.robots), "error", str(exc), world.time_s,
+            time.perf_counter() - t0,
+        )  # fmt: skip
     verdict: Verdict = family.judge(result.rollout, **judge_params(task, result))
     if not result.success:
         outcome: Outcome = "failure"

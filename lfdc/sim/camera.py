@@ -260,17 +260,21 @@ class _Canvas:
                     "cylinder", 0.2 * spec.size_m, x + d * math.cos(th), y + d * math.sin(th), 0.0
                 )
                 self.poly(img, np.array(dot), WHITE)
-        for rid, pose, size, marker in zip(
+        hidden = state.marker_hidden or (False,) * len(state.robot_ids)
+        for rid, pose, size, marker, covered in zip(
             state.robot_ids,
             state.robot_poses,
             state.robot_sizes_m,
             state.marker_sides_m,
+            hidden,
             strict=True,
         ):
             x, y, th = (float(v) for v in pose)
             boxes.append(
                 self.poly(img, np.array(object_outline("box", size, x, y, th)), ROBOT_BODY_BGR)
             )
+            if covered:  # taped over: the body shows, the marker does not
+                continue
             src, span = self.marker_source(int(rid), marker, min(size - 0.003, marker * 1.22))
             self.paste_square(img, src, span, x, y, th)
         if hand is not None:

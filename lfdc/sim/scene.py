@@ -196,6 +196,47 @@ class ObjectSpec(StrictModel):
         return self
 
 
+FaultKind = Literal["hand", "marker", "stuck", "slip"]
+FAULT_KINDS: tuple[FaultKind, ...] = ("hand", "marker", "stuck", "slip")
+
+
+class RobotFault(StrictModel):
+    """Something wrong with one robot from ``start_s`` for ``duration_s``."""
+
+    robot: Annotated[int, Field(ge=0, le=MAX_ROBOT_ID)]
+    start_s: NonNegFloat
+    duration_s: PosFloat
+
+    def active(self, t: float) -> bool:
+        return self.start_s <= t < self.start_s + self.duration_s
+
+
+class SlipFault(RobotFault):
+    """Wheel slip: the robot moves at ``traction`` times what its wheels turn."""
+
+    traction: Annotated[float, Field(gt=0, lt=1)] = 0.5
+
+
+class FaultsSpec(StrictModel):
+    """Injected robot faults (``lfdc eval --faults``); the hand fault is the camera's
+    ``effects.hand_occluder``."""
+
+    marker: RobotFault | None = None  # the robot's marker hidden (taped over)
+    stuck: RobotFault | None = None  # the robot's wheels stalled
+    slip: SlipFault | None = None
+
+    def traction(self, robot: int, t: float) -> float:
+        """How much of its wheels' motion ``robot`` makes at time ``t`` (1: all)."""
+        if self.stuck is not None and self.stuck.robot == robot and self.stuck.active(t):
+            return 0.0
+        if self.slip is not None and self.slip.robot == robot and self.slip.active(t):
+            return self.slip.traction
+        return 1.0
+
+    def marker_hidden(self, robot: int, t: float) -> bool:
+        return self.marker is not None and self.marker.robot == robot and self.marker.active(t)
+
+
 class ZoneSpec(StrictModel):
     """A flat coloured goal rectangle painted on the table (no physics)."""
 
@@ -224,6 +265,7 @@ class Scene(StrictModel):
     robots: list[RobotSpec] = Field(default_factory=list)
     objects: list[ObjectSpec] = Field(default_factory=list)
     zones: list[ZoneSpec] = Field(default_factory=list)
+    faults: FaultsSpec = FaultsSpec()
 
     def robot_params(self, robot: RobotSpec) -> RobotModel:
         """The robot's own parameters, or the scene's defaults."""

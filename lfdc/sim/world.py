@@ -40,6 +40,7 @@ class WorldState:
     object_poses: np.ndarray  # (M, 3)
     object_visible: tuple[bool, ...]
     zones: tuple[ZoneSpec, ...]
+    marker_hidden: tuple[bool, ...] = ()  # per robot: its marker covered (a fault)
 
 
 class _PathFollower:
@@ -143,6 +144,11 @@ class World:
         self._idle = True
         self._accelerating = False
         self._v: list[float] = [0.0] * n
+        self._faults = scene.faults
+        self._has_faults = any(
+            f is not None for f in (scene.faults.stuck, scene.faults.slip, scene.faults.marker)
+        )
+        self._traction: list[float] = [1.0] * n
 
         self.object_ids = [o.id for o in scene.objects]
         self._obj_specs = list(scene.objects)
@@ -273,8 +279,8 @@ class World:
             else:
                 wl, wr = cl, cr
             wheel[0], wheel[1] = wl, wr
-            v_out[i] = 0.5 * (wl + wr)
-            control.angular_velocity = (wr - wl) * inv_wb
+            v_out[i] = 0.5 * (wl + wr) * self._traction[i]
+            control.angular_velocity = (wr - wl) * inv_wb * self._traction[i]
             moving = moving or wl != 0.0 or wr != 0.0
         if reached:
             self._accelerating = False
@@ -288,6 +294,8 @@ class World:
         bodies, controls = self._bodies, self._controls
         cos, sin = math.cos, math.sin
         for _ in range(n):
+            if self._has_faults:
+                self._apply_faults()
             if not self._idle:
                 if self._accelerating:
                     self._update_wheels()
@@ -301,6 +309,15 @@ class World:
                 self._appear()
             self.space.step(self.dt)
             self._steps += 1
+
+    def _apply_faults(self) -> None:
+        """Stalled or slipping wheels: a change of traction re-derives every body velocity."""
+        t = self.time_s
+        traction = [self._faults.traction(rid, t) for rid in self.robot_ids]
+        if traction != self._traction:
+            self._traction = traction
+            self._accelerating = True
+            self._idle = False
 
     def _drive_leaders(self) -> None:
         t_next = (self._steps + 1) * self.dt
@@ -391,4 +408,5 @@ class World:
             object_poses=obj,
             object_visible=tuple(self._visible),
             zones=tuple(self.scene.zones),
+            marker_hidden=tuple(self._faults.marker_hidden(r, self.time_s) for r in self.robot_ids),
         )
