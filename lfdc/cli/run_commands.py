@@ -36,6 +36,30 @@ SkillsOption = Annotated[
 ]
 
 
+SensingOption = Annotated[
+    str,
+    typer.Option(
+        "--sensing",
+        help="what the robots act on: camera (rendered, tracked, one frame late) or state",
+    ),
+]
+FaultsOption = Annotated[
+    str | None,
+    typer.Option("--faults", help="faults drawn per trial from its seed: hand,marker,stuck,slip"),
+]
+
+
+def _sensing_and_faults(sensing: str, faults: str | None) -> tuple[str, tuple[str, ...]]:
+    """Checked ``--sensing`` and ``--faults`` values (one clear error for a bad name)."""
+    from lfdc.errors import LfdcError
+    from lfdc.runtime.camera_sensing import SENSING_KINDS
+    from lfdc.sim.faults import parse_faults
+
+    if sensing not in SENSING_KINDS:
+        raise LfdcError(f"--sensing: '{sensing}' is not one of {', '.join(SENSING_KINDS)}")
+    return sensing, parse_faults(faults)
+
+
 def _require_skills(task: TaskGraph, task_file: Path, skills_dir: Path | None) -> SkillRegistry:
     """The apriori skills and the store's learned ones, holding every skill the task runs:
     else one line naming the missing one, before any work."""
@@ -61,6 +85,8 @@ def run(
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="no live progress line")] = False,
     skills_dir: SkillsOption = None,
+    sensing: SensingOption = "camera",
+    faults: FaultsOption = None,
 ) -> None:
     """Run TASK once in the simulator and judge it; exit 1 if it fails."""
     from contextlib import nullcontext
@@ -75,6 +101,7 @@ def run(
     from lfdc.sim.scene import load_scene
 
     task = _load_checked(task_file)
+    sensing_kind, fault_kinds = _sensing_and_faults(sensing, faults)
     registry = _require_skills(task, task_file, skills_dir)
     if scene_file is not None:
         if robots is not None:
@@ -97,6 +124,8 @@ def run(
                 on_tick=progress,
                 on_step=recorder.on_step if recorder is not None else None,
                 registry=registry,
+                sensing=sensing_kind,  # type: ignore[arg-type]
+                faults=fault_kinds,
             )
         if recorder is not None:
             recorder.close()
@@ -134,6 +163,8 @@ def eval_(
         int | None, typer.Option("--workers", min=1, help="processes; default: one per core")
     ] = None,
     skills_dir: SkillsOption = None,
+    sensing: SensingOption = "camera",
+    faults: FaultsOption = None,
 ) -> None:
     """Run TASK on many random scenes of its family, in parallel, and report the success rate."""
     from rich.console import Console
@@ -143,6 +174,7 @@ def eval_(
     from lfdc.runtime.evaluate import evaluate
 
     task = _load_checked(task_file)
+    sensing_kind, fault_kinds = _sensing_and_faults(sensing, faults)
     registry = _require_skills(task, task_file, skills_dir)
     console = Console()
     with Progress(console=Console(stderr=True), transient=True) as bar:
@@ -156,6 +188,8 @@ def eval_(
             task_file=str(task_file),
             on_result=lambda _: bar.advance(job),
             registry=registry,
+            sensing=sensing_kind,  # type: ignore[arg-type]
+            faults=fault_kinds,  # type: ignore[arg-type]
         )
     table = Table(title=f"{task.task}: {report.successes}/{trials} succeeded")
     for column in ("trial", "scene seed", "robots", "outcome", "sim s", "reason"):

@@ -109,6 +109,7 @@ class CameraSensor:
         from lfdc.compiler.vision.aruco import MarkerDetector
         from lfdc.compiler.vision.homography import CornerFitter
         from lfdc.compiler.vision.objects import ColourShapeDetector
+        from lfdc.compiler.vision.occluders import OccluderMap
         from lfdc.compiler.vision.pipeline import _marker_side_px
         from lfdc.compiler.vision.tracker import ObjectTracker, RobotTracker
         from lfdc.sim.camera import OverheadCamera
@@ -122,7 +123,12 @@ class CameraSensor:
         self._markers_cls = MarkerDetector
         self._markers = MarkerDetector(self.profile)
         spec = self.profile.tracking
-        self._detector = ColourShapeDetector(self.profile.object_profile(), spec.object_downscale)
+        table = self.profile.object_profile()
+        self._detector = ColourShapeDetector(table, spec.object_downscale)
+        # A hand over the table: what it covers is held, and nothing inside it is an object.
+        self._occluders = OccluderMap(
+            spec.occluders, (scene.table.width_m, scene.table.height_m), table
+        )
         fps = 1.0 / control_dt_s
         self._robots = RobotTracker(self.profile.robots.id_min, self.profile.robots.id_max, fps)
         self._objects = ObjectTracker(spec, fps)
@@ -163,11 +169,12 @@ class CameraSensor:
         else:
             windows = self._robots.search_regions(n, self._half_px, frame.shape[:2])
             found = self._markers.detect_in(frame, windows)
+        self._occluders.update(n, frame, self._h, self._robots.positions(n))
         _, _, lost = self._robots.update(n, found.ids, found.corners_px, self._h)
         self._need_full = lost
         seen = self._update_robots(n, now)
-        dets = [d for d in self._detector.detect(frame, self._h, with_zones=False)]
-        self._objects.update(n, [d for d in dets if d.kind == "object"])
+        dets = self._detector.detect(frame, self._h, with_zones=False)
+        self._objects.update(n, [d for d in dets if d.kind == "object"], self._occluders)
         obj_seen = self._update_objects()
         self._frame += 1
         return Sensed(now, self._pose.copy(), seen, dict(self._obj_pose), obj_seen)

@@ -248,12 +248,12 @@ class Executor:
             return f"robots {stuck} off target and moved under {self.config.stall_m * 1e3:.0f} mm in {self.config.stall_s:.1f} s (blocked?)"
         return None
 
-    def _unseen(self, run: SegmentRun, now: float) -> str | None:
-        """A robot of ``run`` the camera has not seen this attempt for ``unseen_s``."""
+    def _unseen(self, run: SegmentRun, now: float, least_s: float) -> str | None:
+        """A robot of ``run`` the camera has not seen this attempt for ``least_s``."""
         since = max(run.attempt_started_s, 0.0)
         for r in run.robots:
             last = max(float(self.seen_s[self.robot_index[r]]), since)
-            if now - last >= self.config.unseen_s:
+            if now - last >= least_s:
                 return f"robot {r} unseen by the camera for {now - last:.1f} s (its marker hidden?)"
         return None
 
@@ -292,8 +292,8 @@ class Executor:
             run.reason = "goal reached"
             return {}
         failure = None
-        if status is Status.FAILURE:
-            failure = run.runner.failure_reason()
+        if status is Status.FAILURE:  # a skill cannot tell "no progress" from "not seen"
+            failure = self._unseen(run, now, self.dt_s / 2) or run.runner.failure_reason()
         elif status is Status.SUCCESS and not holds and not run.holds_until_end:
             failure = "the skill reported success but the goal condition does not hold"
         elif now - run.attempt_started_s > seg.timeout_s and not self._within_time(run):
@@ -301,7 +301,9 @@ class Executor:
             failure = f"timed out after {seg.timeout_s:.1f} s: robots still up to {err.max():.3f} m from their targets (tolerance {run.resolver.tolerance_m:.3f} m)"
         else:
             failure = (
-                self._unseen(run, now) or self._collision(run, view) or self._stalled(run, view)
+                self._unseen(run, now, self.config.unseen_s)
+                or self._collision(run, view)
+                or self._stalled(run, view)
             )
         if failure is not None:
             self._fail(run, failure, view)
