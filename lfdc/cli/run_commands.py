@@ -97,7 +97,7 @@ def run(
 
     from lfdc.errors import ExecutionError, LfdcError
     from lfdc.runtime.trial import run_trial, task_family
-    from lfdc.sim.generate import generate_scene
+    from lfdc.sim.generate import evaluation_scene
     from lfdc.sim.scene import load_scene
 
     task = _load_checked(task_file)
@@ -108,7 +108,7 @@ def run(
             raise LfdcError("--robots applies to random scenes; edit the scene file instead")
         scene = load_scene(scene_file)
     else:
-        scene = generate_scene(task_family(task).name, seed, robots)
+        scene = evaluation_scene(task_family(task).name, seed, robots)
     console = Console(stderr=True)
     recorder = _Recorder(scene, record) if record is not None else None
     try:

@@ -1,7 +1,8 @@
 """``lfdc eval``: many randomised trials of one task, in parallel, with a success rate.
 
-Trial ``i`` of an evaluation with seed ``s`` runs on ``generate_scene(family, s + i,
-robots)``: the scene seed alone decides the trial (the simulator and the planners are
+Trial ``i`` of an evaluation with seed ``s`` runs on ``evaluation_scene(family, s + i,
+robots)`` (the generated scene and its family's evaluation variant: a moving intruder in
+half the intruder scenes): the scene seed alone decides the trial (the simulator and the planners are
 deterministic), so any trial can be re-run alone with ``lfdc run task.yaml --seed s+i``.
 Trials run in worker processes (``ProcessPoolExecutor``), one per core by default;
 results are sorted by trial index, so the report does not depend on the worker count.
@@ -22,11 +23,14 @@ from lfdc.dsl.graph import TaskGraph
 from lfdc.files import atomic_write_text
 from lfdc.runtime.camera_sensing import SensingKind
 from lfdc.runtime.trial import TrialResult, run_trial, task_family
-from lfdc.sim.generate import generate_scene
+from lfdc.sim.generate import evaluation_scene
 from lfdc.sim.scene import FaultKind
 from lfdc.skills_lib.registry import SkillRegistry
 
-SEED_DERIVATION = "trial i uses scene seed = seed + i"
+SEED_DERIVATION = (
+    "trial i uses scene seed = seed + i; its family's evaluation variant (intruder attack: a"
+    " moving intruder in half the scenes) is drawn from that scene seed"
+)
 
 
 def trial_seed(seed: int, index: int) -> int:
@@ -92,7 +96,7 @@ def _one(
 ) -> TrialResult:
     scene_seed = trial_seed(seed, index)
     try:
-        scene = generate_scene(family, scene_seed, robots)
+        scene = evaluation_scene(family, scene_seed, robots)
     except Exception as exc:  # a scene that cannot be generated is this trial's error
         return TrialResult(index, scene_seed, robots or 0, "error", f"scene: {exc}", 0.0, 0.0)
     return run_trial(task, scene, index=index, registry=registry, sensing=sensing, faults=faults)

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
+
+import numpy as np
 
 from lfdc.dsl.graph import TaskGraph
 from lfdc.errors import LfdcError
@@ -19,11 +21,14 @@ from lfdc.runtime.executor import ExecutionResult, Executor, ExecutorConfig
 from lfdc.sim.families import FAMILIES, TaskFamily
 from lfdc.sim.faults import with_faults
 from lfdc.sim.scene import FaultKind, Scene
-from lfdc.sim.success import Verdict
+from lfdc.sim.success import RING_HOLD_S, Verdict
 from lfdc.sim.world import World
 from lfdc.skills_lib.registry import SkillRegistry
 
 Outcome = Literal["success", "failure", "error"]
+# After the executor ends, the world runs on (wheels stopped) this long and is recorded:
+# a check that asks for a goal held for a while (the ring) sees whether it still holds.
+JUDGE_AFTER_S = RING_HOLD_S
 
 
 @dataclass(frozen=True)
@@ -121,6 +126,8 @@ def run_trial(
             index, scene.seed, len(scene.robots), "error", str(exc), world.time_s,
             time.perf_counter() - t0,
         )  # fmt: skip
+    if result.success:
+        result = _observe_after(world, result, JUDGE_AFTER_S, config.control_every)
     verdict: Verdict = family.judge(result.rollout, **judge_params(task, result))
     if not result.success:
         outcome: Outcome = "failure"
@@ -140,6 +147,26 @@ def run_trial(
         metrics={k: round(float(v), 5) for k, v in verdict.metrics.items()},
         segments=[asdict(s) for s in result.segments],
     )
+
+
+def _observe_after(
+    world: World, result: ExecutionResult, seconds: float, control_every: int
+) -> ExecutionResult:
+    """``result`` with ``seconds`` more of the world, robots stopped, in its rollout."""
+    ro = result.rollout
+    world.set_wheel_speeds(np.zeros((len(world.robot_ids), 2)))
+    robots, objects = [], []
+    for _ in range(round(seconds / ro.dt_s)):
+        world.step(control_every)
+        robots.append(world.robot_poses())
+        poses = world.object_poses()
+        objects.append(np.array([poses[o] for o in world.object_ids]).reshape(-1, 3))
+    rollout = replace(
+        ro,
+        robot_poses=np.concatenate([ro.robot_poses, np.array(robots)]),
+        object_poses=np.concatenate([ro.object_poses, np.array(objects)]),
+    )
+    return replace(result, rollout=rollout)
 
 
 __all__ = ["TrialResult", "judge_params", "run_trial", "task_family"]

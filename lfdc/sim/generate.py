@@ -22,4 +22,16 @@ def generate_scene(
     return (families or FAMILIES).get(family).generate_scene(seed, robots)
 
 
-__all__ = ["generate_scene"]
+def evaluation_scene(
+    family: str, seed: int, robots: int | None = None, *, families: FamilyRegistry | None = None
+) -> Scene:
+    """The scene trials run on: :func:`generate_scene` and the family's evaluation variant
+    (:attr:`~lfdc.sim.families.registry.TaskFamily.evaluation_variant`), if it has one."""
+    from lfdc.sim.families import FAMILIES
+
+    record = (families or FAMILIES).get(family)
+    scene = record.generate_scene(seed, robots)
+    return scene if record.evaluation_variant is None else record.evaluation_variant(scene)
+
+
+__all__ = ["evaluation_scene", "generate_scene"]

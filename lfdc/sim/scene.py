@@ -163,7 +163,8 @@ class LeaderPath(StrictModel):
 
 
 class ObjectSpec(StrictModel):
-    """A pushable object, an intruder (appears at ``appear_s``) or a leader (follows ``path``)."""
+    """A pushable object, an intruder (appears at ``appear_s``; with a ``path`` it moves
+    along it after appearing) or a leader (follows ``path``)."""
 
     id: Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_\-]*$")]
     kind: ObjectKind = "object"
@@ -191,8 +192,8 @@ class ObjectSpec(StrictModel):
     def _kind_fields(self) -> ObjectSpec:
         if self.kind == "leader" and self.path is None:
             raise ValueError("a leader needs a 'path'")
-        if self.kind != "leader" and self.path is not None:
-            raise ValueError("only a leader may have a 'path'")
+        if self.kind == "object" and self.path is not None:
+            raise ValueError("only a leader or an intruder may have a 'path'")
         return self
 
 

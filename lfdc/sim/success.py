@@ -28,6 +28,12 @@ RING_RADIUS_TOL_M = 0.03  # a robot's distance from the ring
 RING_GAP_TOL_RAD = 0.35  # an angular gap's difference from 2 pi / N
 LINE_TOL_M = 0.04  # a follower's distance from its slot
 LINE_HOLD_S = 3.0  # how long the line must hold at the end
+RING_HOLD_S = 1.0  # the ring must hold this long at the end, not one frame
+# While the leader moves: the followers' mean slot error, from this long after it starts
+# (the line forms from wherever the robots stood) until it stops.
+FOLLOW_MEAN_TOL_M = LINE_TOL_M
+FOLLOW_GRACE_S = 5.0
+LEADER_MOVING_MPS = 0.005  # slower than this, the leader counts as stopped
 OBJECT_AT_TOL_M = 0.05  # the paper's "within 5 cm of its goal"
 TURN_TOL_RAD = math.radians(2)  # the paper's "+/- 2 degrees"
 
@@ -108,6 +114,37 @@ def encircled(
     return Verdict(True, f"{n} robots encircle the target", metrics)
 
 
+def ring_held(
+    robot_xy_hist: np.ndarray,
+    target_xy_hist: np.ndarray,
+    radius_m: float,
+    *,
+    hold_s: float = RING_HOLD_S,
+    dt_s: float,
+    radius_tol_m: float = RING_RADIUS_TOL_M,
+    gap_tol_rad: float = RING_GAP_TOL_RAD,
+) -> Verdict:
+    """:func:`encircled` on every sample of the last ``hold_s`` (T,N,2 robots, T,2 target):
+    a ring that forms on the last frame only is not a ring."""
+    robots = np.asarray(robot_xy_hist, dtype=float)
+    target = np.asarray(target_xy_hist, dtype=float)
+    window = max(1, round(hold_s / dt_s))
+    if len(robots) < window:
+        return Verdict(False, f"only {len(robots) * dt_s:.2f} s recorded, the ring must hold "
+                       f"for {hold_s:.2f} s", {"recorded_s": len(robots) * dt_s})  # fmt: skip
+    last = Verdict(False, "nothing judged")
+    for k in range(len(robots) - window, len(robots)):
+        last = encircled(
+            robots[k], target[k], radius_m, radius_tol_m=radius_tol_m, gap_tol_rad=gap_tol_rad
+        )
+        if not last.success:
+            ago = (len(robots) - 1 - k) * dt_s
+            return Verdict(False, f"{last.reason} ({ago:.2f} s before the end; the ring must "
+                           f"hold for {hold_s:.1f} s)", last.metrics)  # fmt: skip
+    metrics = {**last.metrics, "hold_s": hold_s}
+    return Verdict(True, f"{last.reason} for the last {hold_s:.1f} s", metrics)
+
+
 def path_slots(
     leader_path_xy: np.ndarray, leader_pose: np.ndarray, n: int, spacing_m: float
 ) -> np.ndarray:
@@ -173,6 +210,9 @@ def line_held(
         err = np.linalg.norm(robots[k] - slots[slot_of], axis=1)
         worst = np.maximum(worst, err)
     metrics = {"robots": float(n), "max_slot_error_m": float(worst.max()), "hold_s": hold_s}
+    follow = _follow_error(robots, leader, slot_of, spacing_m, dt_s)
+    if follow is not None:
+        metrics["follow_mean_slot_error_m"] = follow
     if worst.max() > tol_m:
         bad = int(np.argmax(worst))
         return Verdict(
@@ -181,7 +221,38 @@ def line_held(
             f"(tolerance {tol_m:.3f} m) in the last {hold_s:.1f} s",
             metrics,
         )
+    if follow is not None and follow > FOLLOW_MEAN_TOL_M:
+        return Verdict(
+            False,
+            f"while the leader moved the mean slot error was {follow:.3f} m "
+            f"(tolerance {FOLLOW_MEAN_TOL_M:.3f} m)",
+            metrics,
+        )
     return Verdict(True, f"{n} robots held the line for {hold_s:.1f} s", metrics)
+
+
+def _follow_error(
+    robots: np.ndarray, leader: np.ndarray, slot_of: np.ndarray, spacing_m: float, dt_s: float
+) -> float | None:
+    """Mean slot error over the samples the leader moves, from ``FOLLOW_GRACE_S`` after it
+    first moves; None when it never moves that long."""
+    speed = np.zeros(len(leader))
+    speed[1:] = np.linalg.norm(np.diff(leader[:, :2], axis=0), axis=1) / dt_s
+    moving = np.flatnonzero(speed > LEADER_MOVING_MPS)
+    if not len(moving):
+        return None
+    first = moving[0] + round(FOLLOW_GRACE_S / dt_s)
+    ks = [k for k in moving if k >= first]
+    if not ks:
+        return None
+    n = robots.shape[1]
+    errs = [
+        np.linalg.norm(
+            robots[k] - path_slots(leader[:k, :2], leader[k], n, spacing_m)[slot_of], axis=1
+        ).mean()
+        for k in ks
+    ]
+    return float(np.mean(errs))
 
 
 def object_at(

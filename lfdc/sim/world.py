@@ -184,9 +184,8 @@ class World:
             self._names[seg] = "wall"
 
     def _build_object(self, spec: ObjectSpec) -> list[Any]:
-        if spec.kind == "leader":
+        if spec.path is not None:  # a leader, or an intruder that moves: driven, not pushed
             body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-            assert spec.path is not None
             self._leaders.append((body, _PathFollower(spec.path)))
         else:
             body = pymunk.Body(spec.mass_kg, _object_moment(spec))
@@ -197,7 +196,7 @@ class World:
         self._names[shape] = spec.id
         self._obj_bodies.append(body)
         things: list[Any] = [body, shape]
-        if spec.kind != "leader":
+        if spec.path is None:
             sb = self.space.static_body
             force = spec.friction * spec.mass_kg * GRAVITY_MPS2
             pivot = pymunk.PivotJoint(sb, body, (0, 0), (0, 0))

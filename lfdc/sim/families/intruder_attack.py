@@ -16,18 +16,27 @@ import numpy as np
 from lfdc.sim.demonstrators.base import IDLE, Demonstrator, Program, angle_of
 from lfdc.sim.families.registry import SceneParts, TaskFamily
 from lfdc.sim.placement import COLOURS, Placer, random_heading, robots_in
-from lfdc.sim.scene import ObjectSpec, ZoneSpec
+from lfdc.sim.scene import LeaderPath, ObjectSpec, Scene, ZoneSpec
 from lfdc.sim.success import (
     RING_GAP_TOL_RAD,
+    RING_HOLD_S,
     RING_RADIUS_TOL_M,
     Rollout,
     Verdict,
-    encircled,
     judged_robot_poses,
     object_index,
+    ring_held,
 )
 
 RING_RADIUS_M = 0.12
+# Evaluation scenes (lfdc eval): the intruder moves after appearing in half of them, those
+# whose default_rng([scene seed, MOVING_STREAM]).random() < MOVING_FRACTION; the same
+# generator draws its route, so the other draws of the scene stay as they were.
+MOVING_STREAM = 31
+MOVING_FRACTION = 0.5
+MOVING_AFTER_S = 0.5  # it starts moving this long after appearing
+MOVING_DISTANCE_M = (0.04, 0.07)  # one straight drift
+MOVING_SPEED_MPS = (0.015, 0.025)
 
 
 def generate(rng: np.random.Generator, placer: Placer, n: int, seed: int) -> SceneParts:
@@ -54,6 +63,28 @@ def generate(rng: np.random.Generator, placer: Placer, n: int, seed: int) -> Sce
     )
     rob = robots_in(placer, rng, n, (0.05, 0.75), (0.05, 0.55))
     return rob, objects, zones
+
+
+def moving_intruder(scene: Scene) -> Scene:
+    """``scene`` with, for half the seeds (see ``MOVING_STREAM``), an intruder that drifts
+    along a straight line after it appears; the other half unchanged."""
+    rng = np.random.default_rng([scene.seed, MOVING_STREAM])
+    if rng.random() >= MOVING_FRACTION:
+        return scene
+    objects = []
+    for o in scene.objects:
+        if o.kind == "intruder":
+            ang = float(rng.uniform(-math.pi, math.pi))
+            dist = float(rng.uniform(*MOVING_DISTANCE_M))
+            end = (round(o.x + dist * math.cos(ang), 4), round(o.y + dist * math.sin(ang), 4))
+            path = LeaderPath(
+                waypoints=[(o.x, o.y), end],
+                speed_mps=round(float(rng.uniform(*MOVING_SPEED_MPS)), 4),
+                start_s=round(o.appear_s + MOVING_AFTER_S, 2),
+            )
+            o = o.model_copy(update={"path": path})
+        objects.append(o)
+    return scene.model_copy(update={"objects": objects})
 
 
 class IntruderAttack(Demonstrator):
@@ -123,13 +154,15 @@ class IntruderAttack(Demonstrator):
 
 
 def check(rollout: Rollout, params: Mapping[str, Any]) -> Verdict:
-    """The robots' last poses encircle the intruder's last position."""
+    """The robots encircle the intruder over the last ``RING_HOLD_S``."""
     poses = judged_robot_poses(rollout, params)
     j = object_index(rollout, "intruder")
-    return encircled(
-        poses[-1, :, :2],
-        rollout.object_poses[-1, j, :2],
+    return ring_held(
+        poses[:, :, :2],
+        rollout.object_poses[:, j, :2],
         float(params.get("radius_m", RING_RADIUS_M)),
+        hold_s=float(params.get("hold_s", RING_HOLD_S)),
+        dt_s=rollout.dt_s,
         radius_tol_m=float(params.get("radius_tol_m", RING_RADIUS_TOL_M)),
         gap_tol_rad=float(params.get("gap_tol_rad", RING_GAP_TOL_RAD)),
     )
@@ -145,4 +178,5 @@ FAMILY = TaskFamily(
     check_params={"formation_ring": {"radius_m": "radius_m"}},
     reference_kind="intruder",
     description="surround an intruder that appears, in an evenly spaced ring",
+    evaluation_variant=moving_intruder,
 )

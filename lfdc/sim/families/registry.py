@@ -60,6 +60,9 @@ class TaskFamily:
     check_params: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
     reference_kind: str | None = None
     description: str = ""
+    # What ``lfdc eval`` (and ``lfdc run`` on a random scene) changes in a generated scene:
+    # harder cases no demo shows (an intruder that moves); demos use the plain scene.
+    evaluation_variant: Callable[[Scene], Scene] | None = None
 
     def generate_scene(self, seed: int, robots: int | None = None) -> Scene:
         """A random scene of this family; the same (seed, robots) gives the same scene.
