@@ -9,6 +9,9 @@ the scene seed, :mod:`lfdc.sim.faults`). Targets (issue 19): camera intruder 3 a
 >= 97 %, leader follower 100 %. Transport and rotate rows need a learned skill not in main
 yet and are not run.
 
+Intruder rows are also run with ``variants`` (a moving intruder in half the scenes, see
+:func:`lfdc.sim.families.intruder_attack.moving_intruder`), split into moving and still.
+
 Sensing cost: one 5-robot intruder trial with each sensor in this process; the camera's
 render and track times per control tick, and the executor's whole tick, as a ratio against
 the state-sensing tick of the same run.
@@ -104,9 +107,13 @@ def sensing_cost() -> dict:
     return out
 
 
-def _row(family: str, n: int, sensing: str, faults: tuple, trials: int, seed: int) -> dict:
+def _row(
+    family: str, n: int, sensing: str, faults: tuple, trials: int, seed: int, variants: bool
+) -> dict:
     task = load_task(ROOT / "examples" / f"{family}.yaml").task
-    r = evaluate(task, trials=trials, seed=seed, robots=n, sensing=sensing, faults=faults)  # type: ignore[arg-type]
+    r = evaluate(
+        task, trials=trials, seed=seed, robots=n, sensing=sensing, faults=faults, variants=variants
+    )  # type: ignore[arg-type]
     failures = [
         {"scene_seed": t.scene_seed, "outcome": t.outcome, "reason": t.reason}
         for t in r.trials
@@ -117,6 +124,7 @@ def _row(family: str, n: int, sensing: str, faults: tuple, trials: int, seed: in
         "robots": n,
         "sensing": sensing,
         "faults": list(faults),
+        "variants": variants,
         "trials": trials,
         "successes": r.successes,
         "success_rate": round(r.success_rate, 4),
@@ -124,12 +132,26 @@ def _row(family: str, n: int, sensing: str, faults: tuple, trials: int, seed: in
         "workers": r.workers,
         "failures": failures,
     }
+    if variants:
+        moving = [_moving(family, t.scene_seed, n) for t in r.trials]
+        row["moving_trials"] = sum(moving)
+        row["moving_successes"] = sum(
+            m and t.outcome == "success" for m, t in zip(moving, r.trials, strict=True)
+        )
     print(
-        f"{family:16s} {n} {sensing:6s} {','.join(faults) or '-':6s} "
+        f"{family:16s} {n} {sensing:6s} {','.join(faults) or '-':6s} {'V' if variants else ' '} "
         f"{r.successes}/{trials} {r.wall_s:.1f} s",
         flush=True,
     )
     return row
+
+
+def _moving(family: str, seed: int, n: int) -> bool:
+    """Whether the evaluation variant gave this trial a moving intruder."""
+    from lfdc.sim.generate import evaluation_scene
+
+    scene = evaluation_scene(family, seed, n, variants=True)
+    return any(o.kind == "intruder" and o.path is not None for o in scene.objects)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -145,14 +167,17 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for family, n, target in CASES:
         for sensing in ("camera", "state"):
-            row = _row(family, n, sensing, (), args.trials, args.seed)
+            row = _row(family, n, sensing, (), args.trials, args.seed, False)
             row["target"] = target if sensing == "camera" else None
             rows.append(row)
+        if family == "intruder_attack":  # the moving intruder in half the scenes
+            for sensing in ("camera", "state"):
+                rows.append(_row(family, n, sensing, (), args.trials, args.seed, True))
         for kind in FAULT_KINDS:
-            rows.append(_row(family, n, "camera", (kind,), args.fault_trials, args.seed))
+            rows.append(_row(family, n, "camera", (kind,), args.fault_trials, args.seed, False))
     walls: dict[str, float] = {"camera": 0.0, "state": 0.0}
     for row in rows:
-        if not row["faults"]:
+        if not row["faults"] and not row["variants"]:
             walls[row["sensing"]] += row["wall_s"]
     doc = {
         "benchmark": "bench_sensing",

@@ -43,6 +43,12 @@ SensingOption = Annotated[
         help="what the robots act on: camera (rendered, tracked, one frame late) or state",
     ),
 ]
+VariantsOption = Annotated[
+    bool,
+    typer.Option(
+        "--variants", help="harder random scenes: a moving intruder in half the intruder scenes"
+    ),
+]
 FaultsOption = Annotated[
     str | None,
     typer.Option("--faults", help="faults drawn per trial from its seed: hand,marker,stuck,slip"),
@@ -87,6 +93,7 @@ def run(
     skills_dir: SkillsOption = None,
     sensing: SensingOption = "camera",
     faults: FaultsOption = None,
+    variants: VariantsOption = False,
 ) -> None:
     """Run TASK once in the simulator and judge it; exit 1 if it fails."""
     from contextlib import nullcontext
@@ -108,7 +115,7 @@ def run(
             raise LfdcError("--robots applies to random scenes; edit the scene file instead")
         scene = load_scene(scene_file)
     else:
-        scene = evaluation_scene(task_family(task).name, seed, robots)
+        scene = evaluation_scene(task_family(task).name, seed, robots, variants=variants)
     console = Console(stderr=True)
     recorder = _Recorder(scene, record) if record is not None else None
     try:
@@ -165,6 +172,7 @@ def eval_(
     skills_dir: SkillsOption = None,
     sensing: SensingOption = "camera",
     faults: FaultsOption = None,
+    variants: VariantsOption = False,
 ) -> None:
     """Run TASK on many random scenes of its family, in parallel, and report the success rate."""
     from rich.console import Console
@@ -190,6 +198,7 @@ def eval_(
             registry=registry,
             sensing=sensing_kind,  # type: ignore[arg-type]
             faults=fault_kinds,  # type: ignore[arg-type]
+            variants=variants,
         )
     table = Table(title=f"{task.task}: {report.successes}/{trials} succeeded")
     for column in ("trial", "scene seed", "robots", "outcome", "sim s", "reason"):

@@ -1,9 +1,11 @@
 """``lfdc eval``: many randomised trials of one task, in parallel, with a success rate.
 
 Trial ``i`` of an evaluation with seed ``s`` runs on ``evaluation_scene(family, s + i,
-robots)`` (the generated scene and its family's evaluation variant: a moving intruder in
-half the intruder scenes): the scene seed alone decides the trial (the simulator and the planners are
-deterministic), so any trial can be re-run alone with ``lfdc run task.yaml --seed s+i``.
+robots)`` (with ``variants``, its family's harder variant: a moving intruder in half the
+intruder scenes); the scene seed alone decides the trial (the simulator, the camera and
+the planners are deterministic, faults are drawn from it), so any trial can be re-run
+alone with ``lfdc run task.yaml --seed s+i`` and the same ``--sensing``, ``--faults`` and
+``--variants``.
 Trials run in worker processes (``ProcessPoolExecutor``), one per core by default;
 results are sorted by trial index, so the report does not depend on the worker count.
 """
@@ -28,8 +30,8 @@ from lfdc.sim.scene import FaultKind
 from lfdc.skills_lib.registry import SkillRegistry
 
 SEED_DERIVATION = (
-    "trial i uses scene seed = seed + i; its family's evaluation variant (intruder attack: a"
-    " moving intruder in half the scenes) is drawn from that scene seed"
+    "trial i uses scene seed = seed + i; with variants, its family's evaluation variant"
+    " (intruder attack: a moving intruder in half the scenes) is drawn from that scene seed"
 )
 
 
@@ -93,10 +95,11 @@ def _one(
     registry: SkillRegistry | None = None,
     sensing: SensingKind = "camera",
     faults: tuple[FaultKind, ...] = (),
+    variants: bool = False,
 ) -> TrialResult:
     scene_seed = trial_seed(seed, index)
     try:
-        scene = evaluation_scene(family, scene_seed, robots)
+        scene = evaluation_scene(family, scene_seed, robots, variants=variants)
     except Exception as exc:  # a scene that cannot be generated is this trial's error
         return TrialResult(index, scene_seed, robots or 0, "error", f"scene: {exc}", 0.0, 0.0)
     return run_trial(task, scene, index=index, registry=registry, sensing=sensing, faults=faults)
@@ -114,22 +117,26 @@ def evaluate(
     registry: SkillRegistry | None = None,
     sensing: SensingKind = "camera",
     faults: tuple[FaultKind, ...] = (),
+    variants: bool = False,
 ) -> EvalReport:
     """Run ``trials`` randomised trials of ``task`` on scenes of its family, acting on
-    ``sensing`` and with ``faults`` drawn per trial from its scene seed."""
+    ``sensing`` and with ``faults`` drawn per trial from its scene seed; ``variants`` adds
+    the family's harder evaluation scenes (a moving intruder in half the intruder scenes)."""
     family = task_family(task).name
     n_workers = max(1, min(workers or os.cpu_count() or 1, trials))
     t0 = time.perf_counter()
     results: list[TrialResult] = []
     if n_workers == 1:
         for i in range(trials):
-            results.append(_one(task, family, seed, i, robots, registry, sensing, faults))
+            results.append(_one(task, family, seed, i, robots, registry, sensing, faults, variants))
             if on_result is not None:
                 on_result(results[-1])
     else:
         with ProcessPoolExecutor(max_workers=n_workers) as pool:
             futures = [
-                pool.submit(_one, task, family, seed, i, robots, registry, sensing, faults)
+                pool.submit(
+                    _one, task, family, seed, i, robots, registry, sensing, faults, variants
+                )
                 for i in range(trials)
             ]
             for future in as_completed(futures):
@@ -146,7 +153,7 @@ def evaluate(
         wall_s=time.perf_counter() - t0,
         workers=n_workers,
         task_file=task_file,
-        extra={"sensing": sensing, "faults": list(faults)},
+        extra={"sensing": sensing, "faults": list(faults), "variants": variants},
     )
 
 

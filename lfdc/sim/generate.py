@@ -23,15 +23,23 @@ def generate_scene(
 
 
 def evaluation_scene(
-    family: str, seed: int, robots: int | None = None, *, families: FamilyRegistry | None = None
+    family: str,
+    seed: int,
+    robots: int | None = None,
+    *,
+    variants: bool = True,
+    families: FamilyRegistry | None = None,
 ) -> Scene:
-    """The scene trials run on: :func:`generate_scene` and the family's evaluation variant
+    """The scene a trial runs on: :func:`generate_scene` and, with ``variants``, the
+    family's evaluation variant
     (:attr:`~lfdc.sim.families.registry.TaskFamily.evaluation_variant`), if it has one."""
     from lfdc.sim.families import FAMILIES
 
     record = (families or FAMILIES).get(family)
     scene = record.generate_scene(seed, robots)
-    return scene if record.evaluation_variant is None else record.evaluation_variant(scene)
+    if not variants or record.evaluation_variant is None:
+        return scene
+    return record.evaluation_variant(scene)
 
 
 __all__ = ["evaluation_scene", "generate_scene"]
