@@ -122,6 +122,8 @@ def run(
         with Live(console=console, transient=True) if not quiet else nullcontext() as live:
 
             def progress(executor: object) -> None:
+                if recorder is not None:
+                    recorder.note(executor)
                 if live is not None and executor.ticks % 5 == 0:  # type: ignore[attr-defined]
                     live.update(executor.status_line())  # type: ignore[attr-defined]
 
@@ -248,10 +250,21 @@ class _Recorder:
             raise VideoError(f"{out}: cannot open an mp4v video writer")
         self.every = max(1, round(60.0 / cam_spec.fps))
         self.steps = 0
+        self.sensed: object = None  # what the executor acted on, drawn over each frame
+        self.robot_ids: list[int] = [r.id for r in scene.robots]  # type: ignore[attr-defined]
+
+    def note(self, executor: object) -> None:
+        self.sensed = executor.sensor.last_sensed  # type: ignore[attr-defined]
 
     def on_step(self, world: object) -> None:
+        from lfdc.runtime.camera_sensing import draw_sensed
+
         if self.steps % self.every == 0:
-            self.writer.write(self.camera.render(world.state()))  # type: ignore[attr-defined]
+            frame = self.camera.render(world.state())  # type: ignore[attr-defined]
+            if self.sensed is not None:
+                h = self.camera.homography_table_to_pixel
+                frame = draw_sensed(frame, self.sensed, self.robot_ids, h)  # type: ignore[arg-type]
+            self.writer.write(frame)
         self.steps += 1
 
     def close(self) -> None:

@@ -60,6 +60,7 @@ class Sensor(Protocol):
     kind: SensingKind
     # Per-tick motion below this is noise, not motion (the executor's still/moving tests).
     motion_eps_m: float
+    last_sensed: Sensed | None  # what the last call returned (drawn by ``lfdc run --record``)
 
     def sense(self, world: World) -> Sensed: ...
 
@@ -69,19 +70,17 @@ class StateSensor:
 
     kind: SensingKind = "state"
     motion_eps_m = 1e-4
+    last_sensed: Sensed | None = None
 
     def sense(self, world: World) -> Sensed:
         rp = world.robot_poses()
         op = world.object_poses()
         visible = world.object_visible()
         objects = {o: op[o] for o in world.object_ids if visible[o]}
-        return Sensed(
-            world.time_s,
-            rp,
-            np.ones(len(rp), dtype=bool),
-            objects,
-            {o: True for o in objects},
+        self.last_sensed = Sensed(
+            world.time_s, rp, np.ones(len(rp), dtype=bool), objects, {o: True for o in objects}
         )
+        return self.last_sensed
 
 
 def _profile_for(scene: Scene) -> CameraProfile:
@@ -256,6 +255,40 @@ class CameraSensor:
         return best
 
 
+SEEN_BGR = (60, 220, 60)
+UNSEEN_BGR = (40, 40, 230)
+OBJECT_BGR = (0, 220, 255)
+HEADING_M = 0.03  # length of the drawn heading tick
+
+
+def draw_sensed(
+    frame: np.ndarray, sensed: Sensed, robot_ids: list[int], table_to_px: np.ndarray
+) -> np.ndarray:
+    """``frame`` with what the executor acted on drawn over it: robots (green seen, red
+    predicted) with their heading, objects as crosses; ``table_to_px`` maps metres to pixels."""
+    from lfdc.sim.camera import project
+
+    out = frame.copy()
+    for i, rid in enumerate(robot_ids):
+        x, y, th = (float(v) for v in sensed.robot_poses[i])
+        tip = (x + HEADING_M * math.cos(th), y + HEADING_M * math.sin(th))
+        c, t = project(table_to_px, np.array([(x, y), tip]))
+        colour = SEEN_BGR if sensed.robot_seen[i] else UNSEEN_BGR
+        centre = (round(c[0]), round(c[1]))
+        cv2.circle(out, centre, 12, colour, 1, cv2.LINE_AA)
+        cv2.line(out, centre, (round(t[0]), round(t[1])), colour, 1, cv2.LINE_AA)
+        cv2.putText(out, str(rid), (centre[0] + 13, centre[1] - 8), cv2.FONT_HERSHEY_SIMPLEX,
+                    0.35, colour, 1, cv2.LINE_AA)  # fmt: skip
+    for oid, pose in sensed.object_poses.items():
+        (p,) = project(table_to_px, np.asarray(pose[:2]).reshape(1, 2))
+        colour = OBJECT_BGR if sensed.object_seen.get(oid, False) else UNSEEN_BGR
+        at = (round(p[0]), round(p[1]))
+        cv2.drawMarker(out, at, colour, cv2.MARKER_CROSS, 14, 1, cv2.LINE_AA)
+        cv2.putText(out, oid, (at[0] + 9, at[1] + 14), cv2.FONT_HERSHEY_SIMPLEX, 0.35, colour, 1,
+                    cv2.LINE_AA)  # fmt: skip
+    return out
+
+
 def make_sensor(kind: SensingKind, scene: Scene, control_dt_s: float) -> Sensor:
     """The sensor of ``kind`` for ``scene``."""
     if kind == "state":
@@ -271,5 +304,6 @@ __all__ = [
     "Sensor",
     "StateSensor",
     "VisionSetupError",
+    "draw_sensed",
     "make_sensor",
 ]
