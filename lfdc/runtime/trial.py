@@ -127,7 +127,7 @@ def run_trial(
             time.perf_counter() - t0,
         )  # fmt: skip
     if result.success:
-        result = _observe_after(world, result, JUDGE_AFTER_S, config.control_every)
+        result = observe_after(world, result, control_every=config.control_every)
     verdict: Verdict = family.judge(result.rollout, **judge_params(task, result))
     if not result.success:
         outcome: Outcome = "failure"
@@ -149,10 +149,15 @@ def run_trial(
     )
 
 
-def _observe_after(
-    world: World, result: ExecutionResult, seconds: float, control_every: int
+def observe_after(
+    world: World,
+    result: ExecutionResult,
+    seconds: float = JUDGE_AFTER_S,
+    *,
+    control_every: int = ExecutorConfig.control_every,
 ) -> ExecutionResult:
-    """``result`` with ``seconds`` more of the world, robots stopped, in its rollout."""
+    """``result`` with ``seconds`` more of the world, robots stopped, in its rollout: what a
+    success check that asks for a goal held for a while (the ring) judges."""
     ro = result.rollout
     world.set_wheel_speeds(np.zeros((len(world.robot_ids), 2)))
     robots, objects = [], []
@@ -169,4 +174,11 @@ def _observe_after(
     return replace(result, rollout=rollout)
 
 
-__all__ = ["TrialResult", "judge_params", "run_trial", "task_family"]
+__all__ = [
+    "JUDGE_AFTER_S",
+    "TrialResult",
+    "judge_params",
+    "observe_after",
+    "run_trial",
+    "task_family",
+]

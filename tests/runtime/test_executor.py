@@ -11,7 +11,7 @@ from lfdc.dsl.taskfile import load_task
 from lfdc.errors import ExecutionError
 from lfdc.robot import RobotModel
 from lfdc.runtime.executor import Executor, SegmentFailed
-from lfdc.runtime.trial import judge_params, run_trial
+from lfdc.runtime.trial import judge_params, observe_after, run_trial
 from lfdc.sim.families import FAMILIES
 from lfdc.sim.generate import generate_scene
 from lfdc.sim.world import World
@@ -28,12 +28,14 @@ def test_intruder_example_finishes_on_a_generated_scene(robots: int) -> None:
     task = example("intruder_attack")
     scene = generate_scene("intruder_attack", 7, robots)
     appear_s = scene.objects[0].appear_s
-    result = Executor(task, World(scene)).run()
+    world = World(scene)
+    result = Executor(task, world).run()
     assert result.success, result.reason
     (seg,) = result.segments
     assert seg.state == "done" and len(seg.robots) == robots
     # The segment starts at the behaviour trigger (the intruder appears), not before.
     assert seg.started_s is not None and seg.started_s >= appear_s - 1e-9
+    result = observe_after(world, result)  # the ring must hold for a while after
     verdict = FAMILIES.get("intruder_attack").judge(result.rollout, **judge_params(task, result))
     assert verdict.success, verdict.reason
 
