@@ -111,13 +111,14 @@ def test_all_sorted() -> None:
 
 def test_judge_intruder_uses_the_intruder() -> None:
     xy = ring(3, 0.12)
-    robots = np.concatenate([xy, np.zeros((3, 1))], axis=1)[None]
+    held = 15  # samples: the ring must hold for RING_HOLD_S (1 s at 15 Hz)
+    robots = np.repeat(np.concatenate([xy, np.zeros((3, 1))], axis=1)[None], held, axis=0)
     rollout = Rollout(
         dt_s=1 / 15,
         robot_ids=(0, 1, 2),
         robot_poses=robots,
         object_ids=("x",),
-        object_poses=np.array([[[0.4, 0.3, 0.0]]]),
+        object_poses=np.repeat(np.array([[[0.4, 0.3, 0.0]]]), held, axis=0),
         object_kinds=("intruder",),
     )
     assert FAMILIES.get("intruder_attack").judge(rollout, radius_m=0.12).success
