@@ -18,6 +18,9 @@ sustained collision; it is then replanned from where the robots are, ``max_retri
 and after that the run stops with :class:`SegmentFailed` naming the segment and why.
 
 The control loop runs every ``control_every`` physics steps (15 Hz over 60 Hz physics).
+What it acts on comes from a :class:`~lfdc.runtime.camera_sensing.Sensor` (the exact state,
+or the overhead camera tracked); a robot the camera does not see is held still, and its
+segment fails (and is retried) once it has stayed unseen for ``unseen_s``.
 """
 
 from __future__ import annotations
