@@ -18,6 +18,9 @@ sustained collision; it is then replanned from where the robots are, ``max_retri
 and after that the run stops with :class:`SegmentFailed` naming the segment and why.
 
 The control loop runs every ``control_every`` physics steps (15 Hz over 60 Hz physics).
+What it acts on comes from a :class:`~lfdc.runtime.camera_sensing.Sensor` (the exact state,
+or the overhead camera tracked); a robot the camera does not see is held still, and its
+segment fails (and is retried) once it has stayed unseen for ``unseen_s``.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from lfdc.dsl.graph import Keypoint, Segment, TaskGraph
 from lfdc.errors import LfdcError
 from lfdc.runtime.avoidance import give_way
 from lfdc.runtime.binding import Binding, bind
+from lfdc.runtime.camera_sensing import Sensed, Sensor, StateSensor
 from lfdc.runtime.contact_goals import zone_centres
 from lfdc.runtime.goals import WorldView
 from lfdc.runtime.preflight import require_skills
@@ -69,6 +73,7 @@ class Executor:
         config: ExecutorConfig | None = None,
         on_tick: Callable[[Executor], None] | None = None,
         on_step: Callable[[World], None] | None = None,
+        sensor: Sensor | None = None,
     ) -> None:
         self.task = task
         self.world = world
@@ -101,11 +106,17 @@ class Executor:
         self.zone_colours = {z.id: z.colour for z in world.scene.zones}
         self.table_size = (world.scene.table.width_m, world.scene.table.height_m)
         self.robot_index = {r: i for i, r in enumerate(world.robot_ids)}
+        self.sensor: Sensor = sensor or StateSensor()
         self.tracker = ObjectTracker(
-            world.object_poses(), moved_m=self.config.moved_m, trail_step_m=self.config.trail_step_m
+            {},
+            moved_m=self.config.moved_m,
+            trail_step_m=self.config.trail_step_m,
+            motion_eps_m=self.sensor.motion_eps_m,
         )
-        self.robot_hist: list[np.ndarray] = []
+        self.robot_hist: list[np.ndarray] = []  # robot poses as sensed (what the loop acts on)
+        self.true_robot_hist: list[np.ndarray] = []  # the simulator's, for the success check
         self.object_hist: list[np.ndarray] = []
+        self.seen_s = np.zeros(len(world.robot_ids))  # when each robot was last seen
         self.ticks = 0
         self._contact_since: dict[frozenset[str], float] = {}
         self._placed: dict[str, bool] = {}  # object entity -> already in place at its turn
@@ -123,12 +134,13 @@ class Executor:
     def _view(self) -> tuple[WorldView, Observation]:
         w = self.world
         now = w.time_s
-        rp = w.robot_poses()
+        sensed: Sensed = self.sensor.sense(w)
+        rp = sensed.robot_poses
+        self.seen_s[sensed.robot_seen] = now
         op = w.object_poses()
-        visible = w.object_visible()
-        self.tracker.update(now, op)
+        self.tracker.update(now, sensed.object_poses)
         robots = {r: rp[i] for i, r in enumerate(w.robot_ids)}
-        objects = {oid: op[oid] for oid in w.object_ids if visible[oid]}
+        objects = dict(sensed.object_poses)
         trails = self.tracker.trails()
         view = WorldView(
             now, robots, objects, self.objects, self.table_size, trails, self.zone_centres,
@@ -144,6 +156,7 @@ class Executor:
             proximity_m={r: float(prox[i]) for i, r in enumerate(w.robot_ids)},
         )
         self.robot_hist.append(rp.copy())
+        self.true_robot_hist.append(w.robot_poses())
         self.object_hist.append(np.array([op[o] for o in w.object_ids]).reshape(-1, 3))
         return view, obs
 
@@ -253,6 +266,15 @@ class Executor:
             return f"robots {stuck} off target and moved under {self.config.stall_m * 1e3:.0f} mm in {self.config.stall_s:.1f} s (blocked?)"
         return None
 
+    def _unseen(self, run: SegmentRun, now: float, least_s: float) -> str | None:
+        """A robot of ``run`` the camera has not seen this attempt for ``least_s``."""
+        since = max(run.attempt_started_s, 0.0)
+        for r in run.robots:
+            last = max(float(self.seen_s[self.robot_index[r]]), since)
+            if now - last >= least_s:
+                return f"robot {r} unseen by the camera for {now - last:.1f} s (its marker hidden?)"
+        return None
+
     def _references_still(self, run: SegmentRun, now: float) -> bool:
         for _, ref in goal_references(run.segment.goal):
             oid = self.binding.objects.get(ref)
@@ -288,15 +310,19 @@ class Executor:
             run.reason = "goal reached"
             return {}
         failure = None
-        if status is Status.FAILURE:
-            failure = run.runner.failure_reason()
+        if status is Status.FAILURE:  # a skill cannot tell "no progress" from "not seen"
+            failure = self._unseen(run, now, self.dt_s / 2) or run.runner.failure_reason()
         elif status is Status.SUCCESS and not holds and not run.holds_until_end:
             failure = "the skill reported success but the goal condition does not hold"
         elif now - run.attempt_started_s > seg.timeout_s and not self._within_time(run):
             err = run.resolver.errors_m(view)
             failure = f"timed out after {seg.timeout_s:.1f} s: robots still up to {err.max():.3f} m from their targets (tolerance {run.resolver.tolerance_m:.3f} m)"
         else:
-            failure = self._collision(run, view) or self._stalled(run, view)
+            failure = (
+                self._unseen(run, now, self.config.unseen_s)
+                or self._collision(run, view)
+                or self._stalled(run, view)
+            )
         if failure is not None:
             self._fail(run, failure, view)
             return {}
@@ -388,6 +414,7 @@ class Executor:
                 if run.active:
                     for r, (left, right) in self._tick_segment(run, view, obs).items():
                         wheels[self.robot_index[r]] = (left, right)
+            wheels[self.seen_s < self.world.time_s] = 0.0  # unseen robots wait to be seen
             if self.config.give_way:
                 wheels = give_way(self.robot_hist[-1], wheels, self.limits.wheel_base_m)
             failed = [r for r in self.runs.values() if r.state is SegmentState.FAILED]
@@ -442,7 +469,7 @@ class Executor:
         rollout = Rollout(
             dt_s=self.dt_s,
             robot_ids=tuple(w.robot_ids),
-            robot_poses=np.array(self.robot_hist).reshape(-1, len(w.robot_ids), 3),
+            robot_poses=np.array(self.true_robot_hist).reshape(-1, len(w.robot_ids), 3),
             object_ids=tuple(w.object_ids),
             object_poses=np.array(self.object_hist).reshape(-1, len(w.object_ids), 3),
             object_kinds=tuple(self.objects[o].kind for o in w.object_ids),
