@@ -123,13 +123,15 @@ class CameraSensor:
         self._markers = MarkerDetector(self.profile)
         spec = self.profile.tracking
         table = self.profile.object_profile()
-        self._detector = ColourShapeDetector(table, spec.object_downscale)
+        self._detector = ColourShapeDetector(table, spec.object_downscale, spec.detection)
         # A hand over the table: what it covers is held, and nothing inside it is an object.
         self._occluders = OccluderMap(
             spec.occluders, (scene.table.width_m, scene.table.height_m), table
         )
         fps = 1.0 / control_dt_s
-        self._robots = RobotTracker(self.profile.robots.id_min, self.profile.robots.id_max, fps)
+        self._robots = RobotTracker(
+            self.profile.robots.id_min, self.profile.robots.id_max, fps, spec
+        )
         self._objects = ObjectTracker(spec, fps)
         self._h: np.ndarray | None = None
         self._half_px = 0.0

@@ -288,8 +288,11 @@ class Executor:
         assert run.runner is not None and run.resolver is not None
         seg, now = run.segment, view.time_s
         try:
-            if run.resolver.moving:
-                run.runner.retarget(run.resolver.resolve(view))
+            if run.resolver.moving:  # retargeted only when the targets changed
+                before = run.resolver.targets
+                targets = run.resolver.resolve(view)
+                if targets is not before:
+                    run.runner.retarget(targets)
         except LfdcError as exc:
             self._fail(run, f"replanning the moving goal failed: {exc}", view)
             return {}

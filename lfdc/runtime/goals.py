@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -45,6 +45,9 @@ from lfdc.skills_lib.base import SkillTarget
 # "arrived" implies the goal condition with margin for the last few millimetres of drift.
 TRACKING_FRACTION = 0.5
 FACE_TOLERANCE_RAD = 0.2
+# A ring re-centres on its target once the target has moved this far from its centre: more
+# than a camera's jitter, less than the ring's radial tolerance.
+RING_FOLLOW_M = 0.01
 # Clearance of approach paths beyond the planner's robot radius (0.022 m): a 4 cm square
 # robot reaches 0.028 m from its centre, and it cuts each corner of its path by up to the
 # waypoint tolerance (0.02 m), so 5 mm brushes the intruder now and then (1 trial in 100).
@@ -160,7 +163,14 @@ class GoalResolver(ABC):
 
 
 class RingResolver(GoalResolver):
-    """``formation_ring``: :class:`RingPlanner` slots, approach paths around the objects."""
+    """``formation_ring``: :class:`RingPlanner` slots, approach paths around the objects.
+
+    The ring follows its target: asked every tick, it keeps its targets (the same object)
+    while the target stays within ``RING_FOLLOW_M`` of where the ring was planned, and moves
+    the whole ring with it, each robot keeping its slot, once it has gone further.
+    """
+
+    moving = True
 
     def __init__(
         self,
@@ -177,6 +187,13 @@ class RingResolver(GoalResolver):
 
     def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
         target = self.object_pose(view, self.goal.target)
+        planned = self.memory.get("ring_centre")
+        if self.targets and planned is not None:
+            shift = target[:2] - planned
+            if float(np.linalg.norm(shift)) < RING_FOLLOW_M:
+                return self.targets  # unchanged: the skill is not retargeted
+            return self._follow(view, target, shift)
+        self.memory["ring_centre"] = target[:2].copy()
         robot_xy = np.array([view.robot_poses[r][:2] for r in self.robots])
         obstacles = self.obstacles(view)
         plan = self.planner.solve(
@@ -204,6 +221,22 @@ class RingResolver(GoalResolver):
                 object_id=self.scene_object(self.goal.target),
                 params={"waypoints": waypoints},
             )
+        self.targets = out
+        return out
+
+    def _follow(
+        self, view: WorldView, target: np.ndarray, shift: np.ndarray
+    ) -> dict[int, SkillTarget]:
+        """The ring moved by ``shift`` with its target: same slots, same headings, new paths."""
+        self.memory["ring_centre"] = target[:2].copy()
+        obstacles = self.obstacles(view)
+        out = {}
+        for r, old in self.targets.items():
+            slot = np.asarray(old.position, dtype=float) + shift
+            waypoints = approach_path(
+                view.robot_poses[r], slot, obstacles, (), view.table_size, self.segment.id
+            )
+            out[r] = replace(old, position=slot, params={"waypoints": waypoints})
         self.targets = out
         return out
 

@@ -78,7 +78,7 @@ def test_an_intruder_exists_for_the_runtime_only_once_the_camera_sees_it() -> No
 def test_a_robot_whose_marker_is_hidden_the_whole_trial_fails_its_segment_naming_it() -> None:
     scene = generate_scene("intruder_attack", 1003, 3)
     hidden = scene.robots[1].id
-    fault = RobotFault(robot=hidden, start_s=0.0, duration_s=1e6)
+    fault = RobotFault(robot=hidden, start_s=0.0, duration_s=3600.0)  # longer than any trial
     scene = scene.model_copy(update={"faults": scene.faults.model_copy(update={"marker": fault})})
     result = run_trial(_task("intruder_attack"), scene, sensing="camera")
     assert result.outcome == "failure"
