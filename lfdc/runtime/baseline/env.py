@@ -12,6 +12,9 @@ relative to the robot in the robot's own frame (ahead, left), cos and sin of its
 forward speed and yaw rate; then the target's table position, cos and sin of its heading,
 its velocity (vx, vy, omega) and whether it is on the table. An intruder that has not
 appeared yet is not seen: the table centre stands in for it and the flag is 0 (reward 0).
+With ``path_observation`` (the fair baseline's leader follower), the N slots the reward
+measures, spaced back along the leader's path, follow as table positions: without them a
+policy has to infer the leader's path from one pose.
 """
 
 from __future__ import annotations
@@ -49,9 +52,16 @@ TRAIN_SEED_BASE = 1_000_000
 TRAIN_SEED_SPAN = 1_000_000
 ROBOT_FEATURES = 6
 TARGET_FEATURES = 8
+# Scale of a slot's table coordinate, as the target's position.
+SLOT_SCALE_M = 0.2
 
 
-def observation_scale(robots: int) -> np.ndarray:
+def path_features(family: str, robots: int, path_observation: bool) -> int:
+    """Extra observation entries for the leader's path: (x, y) of each slot, or none."""
+    return 2 * robots if path_observation and family == "leader_follower" else 0
+
+
+def observation_scale(robots: int, extra: int = 0) -> np.ndarray:
     """Typical size of each observation feature, to divide by before the policy sees it.
 
     The env stays in SI units; the network gets inputs of order one (positions in 10 cm,
@@ -60,7 +70,7 @@ def observation_scale(robots: int) -> np.ndarray:
     """
     robot = [0.1, 0.1, 1.0, 1.0, 0.15, 10.0]
     target = [0.2, 0.2, 1.0, 1.0, 0.05, 0.05, 2.0, 1.0]
-    return np.array(robot * robots + target, dtype=np.float32)
+    return np.array(robot * robots + target + [SLOT_SCALE_M] * extra, dtype=np.float32)
 
 
 class ScaledObservation(gym.ObservationWrapper[np.ndarray, np.ndarray, np.ndarray]):
@@ -68,7 +78,7 @@ class ScaledObservation(gym.ObservationWrapper[np.ndarray, np.ndarray, np.ndarra
 
     def __init__(self, env: BehaviourEnv) -> None:
         super().__init__(env)
-        self.scale = observation_scale(env.robots)
+        self.scale = observation_scale(env.robots, env.path_features)
 
     def observation(self, observation: np.ndarray) -> np.ndarray:
         return (observation / self.scale).astype(np.float32)
@@ -110,6 +120,7 @@ class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
         robots: int,
         *,
         weights: RewardWeights | None = None,
+        path_observation: bool = False,
     ) -> None:
         self.family = check_family(family)
         if not 2 <= robots <= 10:
@@ -117,7 +128,8 @@ class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
         self.robots = robots
         self.weights = weights or RewardWeights()
         self.target_kind = FAMILIES.get(self.family).reference_kind
-        n_obs = ROBOT_FEATURES * robots + TARGET_FEATURES
+        self.path_features = path_features(self.family, robots, path_observation)
+        n_obs = ROBOT_FEATURES * robots + TARGET_FEATURES + self.path_features
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2 * robots,), np.float32)
         self.world: World | None = None
@@ -247,7 +259,15 @@ class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
         # drive steers by that, and an MLP otherwise has to learn the rotation itself.
         ahead, left = c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]
         robot_feat = np.column_stack([ahead, left, c, s, vel])
-        return np.concatenate([robot_feat.ravel(), target_feat]).astype(np.float32)
+        parts = [robot_feat.ravel(), np.asarray(target_feat, dtype=float)]
+        if self.path_features:
+            leader = self._target_hist[-1]
+            path = np.stack(self._target_hist[:-1])[:, :2] if len(self._target_hist) > 1 else None
+            slots = path_slots(
+                path if path is not None else np.empty((0, 2)), leader, self.robots, LINE_SPACING_M
+            )
+            parts.append(slots.ravel())
+        return np.concatenate(parts).astype(np.float32)
 
 
 __all__ = [
@@ -263,4 +283,5 @@ __all__ = [
     "check_family",
     "episode_seconds",
     "observation_scale",
+    "path_features",
 ]

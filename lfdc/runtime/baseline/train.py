@@ -37,6 +37,7 @@ from lfdc.runtime.baseline.env import (
     ScaledObservation,
     check_family,
     observation_scale,
+    path_features,
 )
 from lfdc.runtime.baseline.rewards import RewardWeights
 
@@ -71,6 +72,11 @@ class TrainConfig:
     # SB3's default starts the entropy weight at 1, which outweighs this reward's per-step
     # differences (~0.05) for the whole of a short budget; start it at 0.1, still tuned.
     ent_coef: str = "auto_0.1"
+    # Stop at this much training wall time even if ``steps`` are not done (the fair
+    # baseline's budget is the method's learning time, not a step count); None: no limit.
+    wall_budget_s: float | None = None
+    # The leader's path (the reward's slots) in the observation: see BehaviourEnv.
+    path_observation: bool = False
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
@@ -108,7 +114,10 @@ class BaselineManifest:
             "train_success_rate": round(self.train_success_rate, 4),
             "train_scene_seeds": [TRAIN_SEED_BASE, TRAIN_SEED_BASE + TRAIN_SEED_SPAN],
             "observation_shape": list(self.observation_shape),
-            "observation_scale": observation_scale(self.config.robots).tolist(),
+            "observation_scale": observation_scale(
+                self.config.robots,
+                path_features(self.config.family, self.config.robots, self.config.path_observation),
+            ).tolist(),
             "action_shape": list(self.action_shape),
             "policy_sha256": self.policy_sha256,
             "versions": self.versions,
@@ -171,7 +180,9 @@ def train_baseline(
         raise LfdcError(f"--steps must be positive, got {config.steps}")
     torch.set_num_threads(1)
     weights = weights or RewardWeights()
-    env = BehaviourEnv(config.family, config.robots, weights=weights)
+    env = BehaviourEnv(
+        config.family, config.robots, weights=weights, path_observation=config.path_observation
+    )
     model = SAC(
         "MlpPolicy",
         ScaledObservation(env),
@@ -189,11 +200,13 @@ def train_baseline(
         verbose=0,
     )
 
+    deadline = None if config.wall_budget_s is None else time.perf_counter() + config.wall_budget_s
+
     class _Progress(BaseCallback):
         def _on_step(self) -> bool:
             if on_progress is not None and self.num_timesteps % 1000 == 0:
                 on_progress(self.num_timesteps, config.steps)
-            return True
+            return deadline is None or time.perf_counter() < deadline
 
     # No log folder: without a logger of its own, SB3 makes an empty SB3-<date> folder in
     # /tmp on every learn().
@@ -249,7 +262,9 @@ def load_baseline(path: str | os.PathLike[str]) -> tuple[SAC, BaselineManifest, 
     torch.set_num_threads(1)
     manifest = read_manifest(path)
     cfg = manifest.config
-    env = BehaviourEnv(cfg.family, cfg.robots, weights=manifest.weights)
+    env = BehaviourEnv(
+        cfg.family, cfg.robots, weights=manifest.weights, path_observation=cfg.path_observation
+    )
     model = SAC.load(Path(path), device="cpu")
     for what, mine, theirs in (
         ("observation", env.observation_space.shape, model.observation_space.shape),
@@ -268,7 +283,7 @@ def run_episode(model: SAC, env: BehaviourEnv, scene_seed: int, *, index: int = 
     from lfdc.runtime.trial import TrialResult
 
     t0 = time.perf_counter()
-    scale = observation_scale(env.robots)
+    scale = observation_scale(env.robots, env.path_features)
     obs, _ = env.reset(options={"scene_seed": scene_seed})
     episode_return = 0.0
     truncated = False

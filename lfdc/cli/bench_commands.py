@@ -1,0 +1,94 @@
+"""``lfdc bench``: rerun the paper's tables (``paper``) and measure speeds (``perf``).
+
+The heavy stack (OpenCV, torch, SB3, casadi) is imported inside the command bodies.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Literal
+
+import typer
+
+from lfdc.cli.options import MAX_TRIALS, check_outputs
+
+bench_app = typer.Typer(
+    help="Rerun the paper's evaluation (paper) and measure speeds (perf).",
+    no_args_is_help=True,
+)
+DEFAULT_PAPER_OUT = Path("bench/results/paper")
+DEFAULT_PERF_OUT = Path("bench/results/perf.json")
+
+
+@bench_app.command("paper")
+def paper(
+    trials: Annotated[int, typer.Option("--trials", min=1, max=MAX_TRIALS)] = 30,
+    quick: Annotated[
+        bool, typer.Option("--quick", help="few trials and tiny budgets: minutes, not hours")
+    ] = False,
+    sensing: Annotated[
+        Literal["camera", "state"], typer.Option("--sensing", help="what the method perceives")
+    ] = "state",
+    out: Annotated[Path, typer.Option("--out", help="folder for results.json, report.md")] = (
+        DEFAULT_PAPER_OUT
+    ),
+    seed: Annotated[int, typer.Option("--seed", help="evaluation seed base")] = 1000,
+    workers: Annotated[int, typer.Option("--workers", min=1, max=256)] = 2,
+    compare: Annotated[
+        Path | None,
+        typer.Option("--compare", help="fail if a rate is > 10 points below this results.json"),
+    ] = None,
+) -> None:
+    """Table I and II: demos, compile, learn where needed, method and fair baseline."""
+    from lfdc.bench_paper.compare import regressions
+    from lfdc.bench_paper.paper import QUICK_TRIALS, PaperConfig, run_paper
+    from lfdc.bench_paper.report import write_report
+    from lfdc.errors import LfdcError
+    from lfdc.files import atomic_write_text
+
+    if out.exists() and not out.is_dir():
+        raise LfdcError(f"{out}: --out must be a folder, and this is a file")
+    check_outputs([compare] if compare else [], [out / "results.json", out / "report.md"])
+    committed = None
+    if compare is not None:
+        try:
+            committed = json.loads(compare.read_text())
+        except (OSError, ValueError) as exc:
+            raise LfdcError(f"{compare}: cannot read committed results: {exc}") from None
+    if quick and trials == 30:
+        trials = QUICK_TRIALS
+    cfg = PaperConfig(
+        out=out, trials=trials, quick=quick, sensing=sensing, seed=seed, workers=workers
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    results = run_paper(cfg, log=lambda line: typer.echo(line, err=True))
+    atomic_write_text(out / "results.json", json.dumps(results, indent=2) + "\n")
+    write_report(results, out)
+    typer.echo(f"wrote {out / 'results.json'} and {out / 'report.md'} ({results['wall_s']:.0f} s)")
+    if committed is not None:
+        problems = regressions(results, committed)
+        for line in problems:
+            typer.echo(f"regression: {line}", err=True)
+        if problems:
+            raise typer.Exit(1)
+
+
+@bench_app.command("perf")
+def perf(
+    out: Annotated[Path, typer.Option("--out", help="results file")] = DEFAULT_PERF_OUT,
+    runs: Annotated[int, typer.Option("--runs", min=1, max=100, help="runs per figure")] = 3,
+) -> None:
+    """Compile, simulator, planner and SAC speeds, medians of RUNS runs."""
+    from lfdc.bench_paper.perf import run_perf
+    from lfdc.files import atomic_write_text
+
+    check_outputs([], [out])
+    results = run_perf(runs, log=lambda line: typer.echo(line, err=True))
+    atomic_write_text(out, json.dumps(results, indent=2) + "\n")
+    typer.echo(f"wrote {out}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``bench`` command group to the ``lfdc`` app."""
+    app.add_typer(bench_app, name="bench")
