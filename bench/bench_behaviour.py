@@ -27,7 +27,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from machine import machine_info, utc_now
+from machine import provenance
 
 from lfdc.dsl.taskfile import load_task
 from lfdc.runtime.evaluate import SEED_DERIVATION, evaluate
@@ -118,8 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         for f in failures:
             print(f"    seed {f['scene_seed']}: {f['reason']}")
     results = {
-        "machine": machine_info(),
-        "date_utc": utc_now(),
+        **provenance(),
         "seed_derivation": f"case k uses seed = --seed + 1000 k; {SEED_DERIVATION}",
         "cases": rows,
     }

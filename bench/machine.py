@@ -1,23 +1,8 @@
-"""What every results file records about the machine it was measured on."""
+"""What every results file records about the machine it was measured on (and, through
+:func:`provenance`, the commit and the classifier version): one place, in lfdc.bench_paper."""
 
 from __future__ import annotations
 
-import os
-import platform
-import time
-from typing import Any
+from lfdc.bench_paper.provenance import machine_info, provenance, utc_now
 
-
-def machine_info(**extra: Any) -> dict[str, Any]:
-    """Python, core count and platform, plus ``extra`` (library versions, load)."""
-    return {
-        "python": platform.python_version(),
-        "cpu_count": os.cpu_count(),
-        "platform": platform.platform(),
-        **extra,
-    }
-
-
-def utc_now() -> str:
-    """The time of the measurement, ISO 8601 in UTC."""
-    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+__all__ = ["machine_info", "provenance", "utc_now"]

@@ -1,0 +1,212 @@
+"""Write README.md's results tables from the files in bench/results (no figure by hand).
+
+The tables go between ``<!-- results:begin -->`` and ``<!-- results:end -->``;
+``--check`` exits 1 when README.md and the results files disagree (tests/test_bench_readme.py
+runs the same comparison). Each row names its file and what the file records of where it
+was made (commit, classifier); a file that records neither says so.
+
+Run: ``python bench/readme_tables.py [--check]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "bench" / "results"
+README = ROOT / "README.md"
+BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
+# The paper run shown in Table I: the full run when committed, else the --quick one.
+PAPER_FILES = ("paper/results.json", "paper_quick.json")
+
+
+def _load(name: str) -> dict[str, Any] | None:
+    path = RESULTS / name
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _made(d: dict[str, Any]) -> str:
+    commit = d.get("commit")
+    where = f"commit `{commit[:10]}`" if commit else "commit not recorded"
+    classifier = d.get("classifier")
+    return where + (f", classifier `{classifier}`" if classifier else "")
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.1f} %"
+
+
+def table_i() -> list[str]:
+    """The paper's Table I from the newest ``lfdc bench paper`` results."""
+    name = next((n for n in PAPER_FILES if (RESULTS / n).exists()), None)
+    if name is None:
+        return ["No `lfdc bench paper` results are committed yet."]
+    d = _load(name)
+    assert d is not None
+    cfg = d["config"]
+    quick = " with `--quick` (tiny baseline budgets, not the paper's)" if cfg["quick"] else ""
+    lines = [
+        f"Table I, `lfdc bench paper`{quick}: {cfg['trials']} trials a row, `{name}`, "
+        f"{_made(d)}, {d['machine']['cpu_count']} cores, {d['date_utc']}, "
+        f"baseline {len(cfg['baseline_train_seeds'])} seeds x "
+        f"{cfg['baseline_budget']['wall_budget_s']:.0f} s.",
+        "",
+        "| task | method | paper | naive-SAC baseline (seeds' range) | paper |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for row in d["table_i"]:
+        cells = []
+        for part in ("method", "baseline"):
+            p = row[part]
+            if p["status"] != "ran":
+                cells.append(f"cannot run yet: {p['reason']}")
+                continue
+            spread = p.get("spread")
+            extra = f" ({_pct(spread['min'])}-{_pct(spread['max'])})" if spread else ""
+            cells.append(_pct(p["success_rate"]) + extra)
+        lines.append(
+            f"| {row['label']} | {cells[0]} | {100 * row['paper']['method']:.0f} % "
+            f"| {cells[1]} | {100 * row['paper']['baseline']:.0f} % |"
+        )
+    return lines
+
+
+def _behaviour(d: dict[str, Any]) -> str:
+    parts = [f"{c['family']} {c['robots']} robots {_pct(c['success_rate'])}" for c in d["cases"]]
+    return f"{'; '.join(parts)} ({d['cases'][0]['trials']} trials each)"
+
+
+def _baseline(d: dict[str, Any]) -> str:
+    parts = [f"{c['family']} {c['robots']} robots {_pct(c['success_rate'])}" for c in d["cases"]]
+    return f"{'; '.join(parts)}, {d['steps_per_case']} env steps a case, one seed"
+
+
+def _validate(d: dict[str, Any]) -> str:
+    a, b = d["segments_100"], d["segments_5000"]
+    return f"{a['median_s']:.2f} s for 100 segments, {b['median_s']:.2f} s for 5,000 (median)"
+
+
+def _world(d: dict[str, Any]) -> str:
+    parts = [
+        f"{p['robots']} robots {p['control_loop_every_step_per_s'] / 1e3:.1f}k steps/s"
+        for p in d["physics"]
+    ]
+    return "with the control loop every step: " + ", ".join(parts)
+
+
+def _planner(d: dict[str, Any]) -> str:
+    ring = d["ring"]
+    return "ring of 3 / 5 / 10: " + " / ".join(
+        f"{ring[k]['median_ms']:.1f}" for k in ("ring_3", "ring_5", "ring_10")
+    ) + " ms median"  # fmt: skip
+
+
+def _executor(d: dict[str, Any]) -> str:
+    ms = [c["control_ms_per_tick"] for c in d["cases"]]
+    rt = [c["real_time_factor"] for c in d["cases"]]
+    return f"{min(ms):.2f}-{max(ms):.2f} ms a tick; trials {min(rt):.0f}-{max(rt):.0f}x real time"
+
+
+def _vision(d: dict[str, Any]) -> str:
+    cases = d["cases"]
+    per_robot = min(c["robot_frames_tracked"] for c in cases.values())
+    all_robots = min(c["frames_all_robots_tracked"] for c in cases.values())
+    fps = [c["fps_median"] for c in cases.values()]
+    worst = min(cases, key=lambda k: cases[k]["frames_all_robots_tracked"])
+    return (
+        f"{len(cases)} cases: robot RMS up to {max(c['robot_pos_rms_mm'] for c in cases.values()):.2f} mm, "
+        f"{min(fps):.0f}-{max(fps):.0f} frames/s (median of runs); worst case `{worst}`: "
+        f"{_pct(per_robot)} of robot-frames tracked, {_pct(all_robots)} of frames with every "
+        "robot tracked"
+    )
+
+
+def _compiler(d: dict[str, Any]) -> str:
+    parts = []
+    for cam in ("default_effects", "heavy_effects", "heavy_effects_with_hand"):
+        c = d[cam]
+        parts.append(
+            f"{cam.replace('_', ' ')}: keypoint F1 {c['keypoint_f1_all_types']:.3f} "
+            f"(object-robot {c['keypoint_f1']:.3f}), physics-contact F1 "
+            f"{c['physics_contact_f1']:.2f}, labels {_pct(c['segment_label_accuracy'])}, "
+            f"{_pct(c['robot_frames_tracked'])} robot-frames tracked"
+        )
+    return f"{d['default_effects']['demos']} demos from seed {d['first_seed']}: " + "; ".join(parts)
+
+
+def _perf(d: dict[str, Any]) -> str:
+    sim = ", ".join(
+        f"{k.split('_')[1]} robots {v['median'] / 1e3:.0f}k" for k, v in d["simulator"].items()
+        if k.startswith("robots_")
+    )  # fmt: skip
+    c = d["compile"]
+    return (
+        f"compile {c['frames_per_s']:.0f} frames/s ({c['times_real_time']:.1f}x real time); "
+        f"simulator steps/s {sim}; ring planner 3/5/10 "
+        + "/".join(f"{d['ring_planner'][f'ring_{n}_ms']['median']:.1f}" for n in (3, 5, 10))
+        + f" ms; SAC {d['sac']['median']:.0f} env steps/s; sensing cost and minutes to "
+        "target: not measured yet"
+    )
+
+
+SUMMARIES: tuple[tuple[str, str, Callable[[dict[str, Any]], str]], ...] = (
+    ("behaviour tasks from one 3-robot demo (`bench_behaviour`)", "behaviour.json", _behaviour),
+    ("naive-SAC baseline as first written (`bench_baseline`)", "baseline.json", _baseline),
+    ("`lfdc validate` (`bench_validate`)", "validate.json", _validate),
+    ("physics (`bench_world`)", "world.json", _world),
+    ("planner (`bench_planner`)", "planner.json", _planner),
+    ("executor (`bench_executor`)", "executor.json", _executor),
+    ("vision tracking (`bench_vision`)", "vision.json", _vision),
+    ("compiler against ground truth (`bench_compiler`)", "compiler.json", _compiler),
+    ("compiler, second seed set", "compiler_seeds10900.json", _compiler),
+    ("speeds (`lfdc bench perf`)", "perf.json", _perf),
+)
+
+
+def render() -> str:
+    """The Markdown that belongs between the markers."""
+    lines = [BEGIN, "<!-- generated by bench/readme_tables.py from bench/results: do not edit -->"]
+    lines += [
+        "",
+        *table_i(),
+        "",
+        "| benchmark | result | file, where made |",
+        "| --- | --- | --- |",
+    ]
+    for title, name, summary in SUMMARIES:
+        d = _load(name)
+        if d is not None:
+            lines.append(f"| {title} | {summary(d)} | `{name}`, {_made(d)} |")
+    return "\n".join([*lines, "", END])
+
+
+def current(readme: str) -> str:
+    """The block between the markers in ``readme`` (markers included)."""
+    start, end = readme.find(BEGIN), readme.find(END)
+    if start < 0 or end < start:
+        raise SystemExit(f"{README}: no {BEGIN} ... {END} block")
+    return readme[start : end + len(END)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="exit 1 if README is out of date")
+    args = parser.parse_args(argv)
+    text = README.read_text()
+    old, new = current(text), render()
+    if args.check:
+        if old != new:
+            print(f"{README}: the results tables differ from bench/results; run {__file__}")
+            return 1
+        return 0
+    README.write_text(text.replace(old, new))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
