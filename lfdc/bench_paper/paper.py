@@ -41,6 +41,8 @@ Sensing = Literal["camera", "state"]
 RESULTS_FORMAT = "lfdc-bench-paper/1"
 # --quick: trials per row (the full run's default is the paper's 30).
 QUICK_TRIALS = 4
+# The paper's trials per row.
+FULL_TRIALS = 30
 
 
 @dataclass(frozen=True)
@@ -48,7 +50,7 @@ class PaperConfig:
     """What ``lfdc bench paper`` runs: trials, budgets, seeds, sensing, where to write."""
 
     out: Path
-    trials: int = 30
+    trials: int = FULL_TRIALS
     quick: bool = False
     sensing: Sensing = "state"
     seed: int = 1000
@@ -83,6 +85,7 @@ def _compile_demos(families: list[str], cfg: PaperConfig, log: Callable[[str], N
 
 
 def _method(row: TableRow, task_file: Path, seed: int, cfg: PaperConfig) -> dict[str, Any]:
+    from lfdc.bench_paper.learning import learn, registry_for
     from lfdc.dsl.taskfile import load_task
     from lfdc.runtime.evaluate import evaluate
 
@@ -90,6 +93,12 @@ def _method(row: TableRow, task_file: Path, seed: int, cfg: PaperConfig) -> dict
     kwargs: dict[str, Any] = {}
     if caps.eval_sensing_available():
         kwargs["sensing"] = cfg.sensing
+    if task.learn:
+        skills = cfg.out / "skills"
+        why = learn(task_file, skills, cfg.quick, cfg.demo_seed)
+        if why is not None:
+            return _cannot(why)
+        kwargs["registry"] = registry_for(skills)
     report = evaluate(
         task, trials=cfg.trials, seed=seed, robots=row.robots, workers=cfg.workers, **kwargs
     )
@@ -146,6 +155,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
     from lfdc.bench_paper.replay import record_replay
 
     t0 = time.perf_counter()
+    made = provenance()  # before any work: the commit and tree the run starts from
     learn = caps.learn_command_available()
     runnable = [r for r in TABLE_I if r.needs is None or learn]
     compiled = _compile_demos(list(dict.fromkeys(r.family for r in runnable)), cfg, log)
@@ -188,7 +198,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
     table_ii = {r.family: _ablations(r) for r in TABLE_I if r.family in TABLE_II}
     return {
         "format": RESULTS_FORMAT,
-        **provenance(),
+        **made,
         "config": {
             "trials": cfg.trials,
             "quick": cfg.quick,

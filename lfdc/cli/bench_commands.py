@@ -23,7 +23,10 @@ DEFAULT_PERF_OUT = Path("bench/results/perf.json")
 
 @bench_app.command("paper")
 def paper(
-    trials: Annotated[int, typer.Option("--trials", min=1, max=MAX_TRIALS)] = 30,
+    trials: Annotated[
+        int | None,
+        typer.Option("--trials", min=1, max=MAX_TRIALS, help="per row [default: 30, --quick 4]"),
+    ] = None,
     quick: Annotated[
         bool, typer.Option("--quick", help="few trials and tiny budgets: minutes, not hours")
     ] = False,
@@ -42,7 +45,7 @@ def paper(
 ) -> None:
     """Table I and II: demos, compile, learn where needed, method and fair baseline."""
     from lfdc.bench_paper.compare import regressions
-    from lfdc.bench_paper.paper import QUICK_TRIALS, PaperConfig, run_paper
+    from lfdc.bench_paper.paper import FULL_TRIALS, QUICK_TRIALS, PaperConfig, run_paper
     from lfdc.bench_paper.report import write_report
     from lfdc.errors import LfdcError
     from lfdc.files import atomic_write_text
@@ -56,8 +59,8 @@ def paper(
             committed = json.loads(compare.read_text())
         except (OSError, ValueError) as exc:
             raise LfdcError(f"{compare}: cannot read committed results: {exc}") from None
-    if quick and trials == 30:
-        trials = QUICK_TRIALS
+    if trials is None:
+        trials = QUICK_TRIALS if quick else FULL_TRIALS
     cfg = PaperConfig(
         out=out, trials=trials, quick=quick, sensing=sensing, seed=seed, workers=workers
     )
