@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -28,5 +29,9 @@ def test_readme_tables_match_the_results_files() -> None:
 def test_the_tables_quote_the_files_not_old_hand_copied_figures() -> None:
     text = _module().render()
     assert "physics-contact F1 0.72" in text  # compiler.json, default camera
-    assert "92.3 % of frames with every robot tracked" in text  # vision.json, synth_heavy
+    vision = json.loads((ROOT / "bench" / "results" / "vision.json").read_text())["cases"]
+    every = min(c["frames_all_robots_tracked"] for c in vision.values())
+    assert (
+        f"{100 * every:.1f} % of frames with every robot tracked" in text
+    )  # not the per-robot rate
     assert "commit not recorded" in text or "commit `" in text
