@@ -39,6 +39,7 @@ from lfdc.skills_lib.learned.goal_demo import (
 
 Progress = Callable[[str], None]
 LOSS_WINDOW = 100  # steps per recorded training-loss point
+MIN_DEMOS = 2  # one to train on, one to choose the threshold on
 
 
 @dataclass(frozen=True)
@@ -76,7 +77,7 @@ def torch_threads(n: int) -> Iterator[None]:
 
 def split_by_demo(n_demos: int, fraction: float, seed: int) -> np.ndarray:
     """Indices of the validation demos (a seeded choice of ``fraction`` of them, at least 1)."""
-    if n_demos < 2:
+    if n_demos < MIN_DEMOS:
         raise GoalDataError(f"need at least 2 usable demos to train and validate, got {n_demos}")
     k = min(n_demos - 1, max(1, round(fraction * n_demos)))
     return np.sort(np.random.default_rng([seed, 17]).choice(n_demos, k, replace=False))
@@ -261,6 +262,12 @@ def train_goal_classifier(
     """C(I) for ``segment_id`` of ``task`` (default: the first learned), from demo videos."""
     seg = learned_segment(task, segment_id)
     demos, skipped = load_goal_demos(demo_videos(Path(demos_dir)), task, seg.id, progress)
+    if len(demos) < MIN_DEMOS:
+        why = "; ".join(f"{name}: {reason}" for name, reason in list(skipped.items())[:3])
+        raise GoalDataError(
+            f"{demos_dir}: {len(demos)} of {len(demos) + len(skipped)} demos show segment "
+            f"'{seg.id}' reaching its goal, {MIN_DEMOS} needed ({why})"
+        )
     clf = train_from_demos(
         demos,
         task_name=task.task,
