@@ -4,7 +4,8 @@ plus rendered hard negatives, split train/validation by demo.
 Frames after the learned segment's end keypoint show the goal reached (1), frames before it
 do not (0). A frame before the keypoint whose tracked object already (nearly) meets the goal
 looks like a goal frame; it is left out rather than taught as a miss (a push that stalls at
-the zone's edge before its last nudge shows this for seconds).
+the zone's edge before its last nudge shows this for seconds). So is a frame after it whose
+tracked object misses the task file's goal: the keypoint and the pixels disagree there.
 """
 
 from __future__ import annotations
@@ -22,6 +23,10 @@ from lfdc.skills_lib.learned.goal_view import GoalView
 
 # A frame before the end keypoint with the object this close to its end pose is ambiguous.
 AMBIGUOUS_END_M = 0.01
+# Goal frames must show the box within the goal's own position tolerance: the demonstrator
+# calls a push done with the box inside the zone, which at a corner is 6 cm off a 5 cm goal.
+# Headings get NEGATIVE_FRACTION of the tolerance instead, for the tracker's ~1 degree.
+GOAL_POSITION_SLACK = 1.0
 # The view reaches this many object sizes past the zone's edge (transport), or past the
 # object's half diagonal (rotate): room to see a box short of, or past, its goal.
 VIEW_MARGIN_SIZES = 0.75
@@ -110,12 +115,12 @@ def real_frames(
     near_start = max(0, end - int(NEAR_WINDOW_S * demo.tracks.fps))
     near = [f for f in range(near_start, end) if not _ambiguous(demo, f, end_pose)]
     early = [f for f in range(near_start) if not _ambiguous(demo, f, end_pose)]
-    # goal frames whose tracked pose clearly misses the goal (a box nudged on by the
-    # detaching robots) are left out too: the keypoint and the pixels disagree there
+    # goal frames whose tracked pose misses the task file's goal are left out too: the
+    # keypoint and the pixels disagree there (a box nudged on by the detaching robots)
     goal = [
         f
         for f in range(end + 1, demo.frame_count)
-        if demo.meets_goal(demo.object_pose(f), NEGATIVE_FRACTION)
+        if demo.meets_goal(demo.object_pose(f), GOAL_POSITION_SLACK, NEGATIVE_FRACTION)
     ]
     out: dict[int, tuple[int, str]] = {}
     for frames, label, kind, n in (

@@ -59,8 +59,11 @@ class GoalDemo:
         o = self.object_track
         return np.array([o.x[frame], o.y[frame], o.theta[frame]])
 
-    def meets_goal(self, pose: np.ndarray, slack: float = 1.0) -> bool:
-        """Whether ``pose`` meets the goal within ``slack`` times its tolerances."""
+    def meets_goal(
+        self, pose: np.ndarray, slack: float = 1.0, turn_slack: float | None = None
+    ) -> bool:
+        """Whether ``pose`` meets the goal within ``slack`` times its position tolerance and
+        ``turn_slack`` (default ``slack``) times its rotation tolerance."""
         if not np.all(np.isfinite(pose[:2])):
             return False
         dist = math.hypot(pose[0] - self.goal_xy[0], pose[1] - self.goal_xy[1])
@@ -69,7 +72,8 @@ class GoalDemo:
         if self.goal_theta is None:
             return True
         turn_err = abs(float(wrap_angle(pose[2] - self.goal_theta)))
-        return math.isfinite(turn_err) and turn_err <= slack * self.rotation_tolerance_rad
+        turn_slack = slack if turn_slack is None else turn_slack
+        return math.isfinite(turn_err) and turn_err <= turn_slack * self.rotation_tolerance_rad
 
     @property
     def marked(self) -> bool:
