@@ -250,6 +250,14 @@ def test_a_classifier_trained_on_recorded_demos_scores_its_validation_demo(tmp_p
         record_demo("object_rotate", s, None, tmp_path / f"r{s}.mp4") for s in (701, 703, 704, 705)
     ]
     task = compile_video(videos[0]).task
+    # the family's goal: a demo compiled alone may snap its half turn to 165 degrees
+    segs = [
+        s.model_copy(update={"goal": s.goal.model_copy(update={"rotation_rad": round(math.pi, 5)})})
+        if s.id == "s_rotate"
+        else s
+        for s in task.segments
+    ]
+    task = task.model_copy(update={"segments": segs})
     clf = train_goal_classifier(tmp_path, task, seed=0, settings=TrainSettings(steps=400))
     val = clf.metrics["validation"]["real"]
     assert val["accuracy"] >= 0.8 and val["false_positive_rate"] <= 0.1, clf.metrics
