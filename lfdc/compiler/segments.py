@@ -270,9 +270,20 @@ def majority_label(labels: list[str | None], start: int, end: int) -> str:
     return str(values[int(np.argmax(counts))])
 
 
+# A quarter or half turn is what a person turning an object means: a turn within 17 degrees
+# of a multiple of 90 is that multiple (a half turn measured at 166 degrees is a half turn:
+# the pushers' last push and the box's coasting apart); else the 15-degree grid applies.
+COARSE_TURN_STEP_RAD = math.pi / 2
+COARSE_TURN_WITHIN_RAD = 0.3
+
+
 def turn_snapped(
     angle_rad: float, step_rad: float = math.pi / 12, within_rad: float = 0.12
 ) -> float:
-    """A demonstrated turn, snapped to the nearest multiple of 15 degrees when close to one."""
+    """A demonstrated turn, snapped to the nearest multiple of 90 degrees when within 17
+    degrees of one, else of 15 degrees when close to one, else as measured."""
+    coarse = round(angle_rad / COARSE_TURN_STEP_RAD) * COARSE_TURN_STEP_RAD
+    if abs(coarse - angle_rad) <= COARSE_TURN_WITHIN_RAD:
+        return coarse
     snapped = round(angle_rad / step_rad) * step_rad
     return snapped if abs(snapped - angle_rad) <= within_rad else angle_rad

@@ -65,3 +65,15 @@ def test_a_partner_pushing_the_box_ahead_of_a_robot_is_seen_in_that_robots_piece
     pushing = _piece_over(pieces, 0, 90)
     assert pushing.feature("contact_frac") == 1.0
     assert pushing.feature("pushed_by_other_frac") == 0.0
+
+
+def test_a_demonstrated_half_turn_is_a_half_turn() -> None:
+    import math
+
+    from lfdc.compiler.segments import turn_snapped
+
+    assert turn_snapped(math.radians(166)) == math.pi  # a measured half turn, short of pi
+    assert turn_snapped(math.radians(-193)) == -math.pi
+    assert turn_snapped(math.radians(88)) == math.pi / 2
+    assert turn_snapped(math.radians(62)) == math.radians(60)  # 15-degree grid beyond 17 deg
+    assert turn_snapped(math.radians(68)) == math.radians(68)  # nowhere near either
