@@ -1,0 +1,1 @@
+"""Learned contact skills: the goal classifier C(I), the contact env, multi-robot SAC, the learned skill."""

@@ -1,0 +1,159 @@
+"""The PD pushing prior: wheel speeds from poses alone, the base a residual policy corrects.
+
+Transport: two robots behind the box, each aiming a little inside the box's rear face at its
+own lateral offset from the push line (object -> goal), so re-aiming every tick steers the
+box as the line turns; the push slows as the box nears the goal and stops inside it.
+Rotate: a couple on opposite faces near opposite corners, each aiming at its corner's
+contact point turned ahead by a lead angle that shrinks with the turn still to go, so the
+box slows into the target heading. Robots take the slots that are nearest to them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lfdc.angles import wrap_angle
+from lfdc.robot import DEFAULT_ROBOT, RobotModel
+from lfdc.skills_lib.learned.observation import ContactGoal, goal_distance, remaining_turn
+
+# A pusher sits this far either side of the push line: half a robot plus 3 mm, so a pair
+# of 4 cm robots fits side by side on an 8-10 cm face.
+PUSH_LATERAL_M = 0.023
+PUSH_DEPTH_M = 0.03  # aim this far inside the rear face: presses on while it closes in
+PUSH_SPEED_MPS = 0.06  # a steady push the box follows without spinning
+PUSH_FEEDFORWARD_MPS = 0.01  # keeps pressing when the aim point is close
+GOAL_SLOW_GAIN = 0.5  # push speed (m/s) per metre still to go, near the goal
+PUSH_MIN_SPEED_MPS = 0.015  # ...but never slower: a box needs a steady push to move at all
+GOAL_STOP_M = 0.015  # within this of the goal the pushers stop (the tolerance is 5 cm)
+# Steering: the pair and the box move as one body; its heading error (rad) to the push line
+# turns it like a differential drive, the outer pusher faster by this much per metre of
+# lateral offset per radian.
+STEER_GAIN_PER_M_RAD = 20.0
+STEER_MAX = 0.5  # steering changes a pusher's speed by at most this fraction
+CATCH_UP_M = 0.02  # a pusher this far behind its slot makes the others wait
+# A pusher whose centre is less than this fraction of the box's side behind the box's
+# centre (along the push line) has slipped round it.
+BEHIND_FRACTION = 0.25
+HEADING_GAIN = 4.0  # turn rate (rad/s) per radian of heading error
+MAX_TURN_RADPS = 6.0
+# Rotate: the contact point sits this fraction of the box's side from the face's centre
+# (the demonstrator's long lever: a robot radius from the corner does not turn a heavy box),
+# pressed this far into the face.
+ROTATE_ARM_FRACTION = 0.42
+ROTATE_DEPTH_M = 0.015
+ROTATE_SPEED_MPS = 0.05
+ROTATE_FEEDFORWARD_MPS = 0.02
+ROTATE_LEAD_MAX_RAD = 0.35  # how far ahead of the box the aim point turns, at most
+ROTATE_LEAD_MIN_RAD = 0.05  # ...and at least, close to the target heading
+ROTATE_STOP_RAD = math.radians(0.5)  # stop pushing this close to the target heading
+
+
+@dataclass(frozen=True)
+class PushPrior:
+    """A PD pushing controller for a :class:`ContactGoal`; stateless, pure in the poses."""
+
+    goal: ContactGoal
+    robot: RobotModel = field(default_factory=lambda: DEFAULT_ROBOT)
+
+    def wheels(self, robot_poses: np.ndarray, object_pose: np.ndarray) -> np.ndarray:
+        """(N, 2) left/right wheel speeds in m/s."""
+        poses = np.asarray(robot_poses, dtype=float).reshape(-1, 3)
+        obj = np.asarray(object_pose, dtype=float).reshape(3)
+        if self.goal.goal_theta is None:
+            aims, speeds, ff = self._transport_aims(poses, obj)
+        else:
+            aims, speeds, ff = self._rotate_aims(poses, obj, self.goal.goal_theta)
+        return np.array(
+            [
+                self._drive(p, a, v, ff) if v > 0.0 else np.zeros(2)
+                for p, a, v in zip(poses, aims, speeds, strict=True)
+            ]
+        )
+
+    # --- aim points --------------------------------------------------------------------------
+
+    def _transport_aims(
+        self, poses: np.ndarray, obj: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        k = len(poses)
+        to_go = goal_distance(obj, self.goal)
+        if to_go < GOAL_STOP_M:
+            return poses[:, :2], np.zeros(k), 0.0
+        d = (np.asarray(self.goal.goal_xy) - obj[:2]) / to_go
+        n = np.array([-d[1], d[0]])
+        reach = _box_support(self.goal.object_size_m, float(obj[2]), -d)
+        behind = obj[:2] - d * (reach + self.robot.size_m / 2 - PUSH_DEPTH_M)
+        # Slots left to right of the push line; each robot takes the one on its side.
+        lateral = (poses[:, :2] - obj[:2]) @ n
+        order = np.argsort(np.argsort(-lateral))
+        offsets = -(np.arange(k) - (k - 1) / 2.0)[order] * 2.0 * PUSH_LATERAL_M
+        aims = behind + np.outer(offsets, n)
+        speed = max(PUSH_MIN_SPEED_MPS, min(PUSH_SPEED_MPS, GOAL_SLOW_GAIN * to_go))
+        pair_heading = math.atan2(np.sin(poses[:, 2]).sum(), np.cos(poses[:, 2]).sum())
+        err = float(wrap_angle(math.atan2(d[1], d[0]) - pair_heading))
+        steer = np.clip(1.0 - STEER_GAIN_PER_M_RAD * err * offsets, 1 - STEER_MAX, 1 + STEER_MAX)
+        speeds = speed * steer
+        # A pusher fallen behind its slot catches up while the others hold the box still.
+        lag = np.linalg.norm(aims - poses[:, :2], axis=1) - PUSH_DEPTH_M
+        if lag.max() > CATCH_UP_M:
+            speeds[lag <= CATCH_UP_M] = 0.0
+        # A pusher that is not behind the box any more would only push it the wrong way.
+        along = (poses[:, :2] - obj[:2]) @ d
+        speeds[along > -BEHIND_FRACTION * self.goal.object_size_m] = 0.0
+        return aims, np.clip(speeds, 0.0, None), min(PUSH_FEEDFORWARD_MPS, speed)
+
+    def _rotate_aims(
+        self, poses: np.ndarray, obj: np.ndarray, goal_theta: float
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        to_turn = remaining_turn(float(obj[2]), goal_theta)
+        if to_turn < ROTATE_STOP_RAD:
+            return poses[:, :2], np.zeros(len(poses)), 0.0
+        lead = min(ROTATE_LEAD_MAX_RAD, ROTATE_LEAD_MIN_RAD + to_turn)
+        half = self.goal.object_size_m / 2.0 + self.robot.size_m / 2.0
+        arm = ROTATE_ARM_FRACTION * self.goal.object_size_m
+        # Slot 0 below the box's right half pushes +y, slot 1 above its left half pushes -y:
+        # a CCW couple (the demonstrator's).
+        local = np.array([[arm, -(half - ROTATE_DEPTH_M)], [-arm, half - ROTATE_DEPTH_M]])
+        now = _rotate(local, float(obj[2])) + obj[:2]
+        ahead = _rotate(local, float(obj[2]) + lead) + obj[:2]
+        cost_keep = np.linalg.norm(poses[:2, :2] - now, axis=1).sum()
+        cost_swap = np.linalg.norm(poses[:2, :2] - now[::-1], axis=1).sum()
+        aims = ahead if cost_keep <= cost_swap else ahead[::-1]
+        # Slow into the target heading: full speed from a quarter turn out.
+        scale = min(1.0, max(0.3, to_turn / (math.pi / 4)))
+        speeds = np.full(len(poses), ROTATE_SPEED_MPS * scale)
+        return aims, speeds, ROTATE_FEEDFORWARD_MPS * scale
+
+    # --- driving -----------------------------------------------------------------------------
+
+    def _drive(self, pose: np.ndarray, aim: np.ndarray, speed: float, ff: float) -> np.ndarray:
+        """Unicycle PD toward ``aim`` -> (left, right), keeping the turn at the wheels' limit."""
+        d = aim - pose[:2]
+        dist = float(math.hypot(d[0], d[1]))
+        err = float(wrap_angle(math.atan2(d[1], d[0]) - float(pose[2])))
+        v = min(speed, HEADING_GAIN * dist + ff) * max(math.cos(err), 0.0) ** 2
+        w = max(-MAX_TURN_RADPS, min(MAX_TURN_RADPS, HEADING_GAIN * err))
+        half_base = self.robot.wheel_base_m / 2.0
+        left, right = v - w * half_base, v + w * half_base
+        over = max(abs(left), abs(right)) / self.robot.max_wheel_speed_mps
+        if over > 1.0:
+            left, right = left / over, right / over
+        return np.array([left, right])
+
+
+def _rotate(points: np.ndarray, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return points @ np.array([[c, s], [-s, c]])
+
+
+def _box_support(size_m: float, theta: float, direction: np.ndarray) -> float:
+    """How far a ``size_m`` square turned by ``theta`` reaches from its centre along ``direction``."""
+    c, s = math.cos(theta), math.sin(theta)
+    axes = np.array([[c, s], [-s, c]])
+    return float(np.abs(axes @ direction).sum() * size_m / 2.0)
+
+
+__all__ = ["PushPrior"]
