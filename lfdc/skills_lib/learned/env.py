@@ -38,8 +38,7 @@ from lfdc.skills_lib.learned.reward import (
     CONTACT_LOST_S,
     ROBOTS_PRESSED_S,
     StepEvents,
-    ik_reward,
-    naive_reward,
+    step_reward,
 )
 from lfdc.skills_lib.learned.spec import ContactSpec, RewardMode
 
@@ -208,17 +207,9 @@ class ContactEnv(gym.Env[np.ndarray, np.ndarray]):
         first = at_goal and not self._reached
         self._reached = self._reached or at_goal
         events = StepEvents(error_before - error, error, touching, first, failure)
-        spec = self.contact
-        if self.reward_mode == "naive":
-            reward = naive_reward(events, spec.mode)
-        else:
-            reward = spec.w2_keypoint * ik_reward(events, spec.mode)
-            if self.reward_mode == "classifier":
-                reward = 0.0
-            if self.reward_mode in ("full", "classifier"):
-                reward += spec.w1_classifier * probability
+        reward = step_reward(self.reward_mode, self.contact, events, probability)
         if failure is not None:
-            return reward - spec.w3_failure, True, failure
+            return reward, True, failure
         self._held = self._held + 1 if at_goal else 0
         if self._held >= self._hold_ticks:
             return reward, True, "goal held"

@@ -12,8 +12,12 @@ term, nothing else.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from lfdc.skills_lib.learned.observation import ContactMode
+
+if TYPE_CHECKING:
+    from lfdc.skills_lib.learned.spec import ContactSpec, RewardMode
 
 CONTACT_BONUS = 0.02  # per robot touching, per control tick: small beside progress
 PROGRESS_SCALE: dict[ContactMode, float] = {"transport": 0.1, "rotate": 1.0}  # m, rad per unit
@@ -47,10 +51,28 @@ def naive_reward(events: StepEvents, mode: ContactMode) -> float:
     return -NAIVE_SCALE * events.error / PROGRESS_SCALE[mode]
 
 
+def step_reward(
+    mode: RewardMode, spec: ContactSpec, events: StepEvents, probability: float = 0.0
+) -> float:
+    """R of one control step: ``full`` w1*C + w2*IK - w3*fail, ``ik`` without C,
+    ``classifier`` without IK (C and the failure penalty), ``naive`` the dense distance term
+    and the failure penalty."""
+    if mode == "naive":
+        reward = naive_reward(events, spec.mode)
+    else:
+        reward = 0.0 if mode == "classifier" else spec.w2_keypoint * ik_reward(events, spec.mode)
+        if mode in ("full", "classifier"):
+            reward += spec.w1_classifier * probability
+    if events.failure is not None:
+        reward -= spec.w3_failure
+    return reward
+
+
 __all__ = [
     "CONTACT_LOST_S",
     "ROBOTS_PRESSED_S",
     "StepEvents",
     "ik_reward",
     "naive_reward",
+    "step_reward",
 ]

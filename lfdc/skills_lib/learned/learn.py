@@ -1,0 +1,306 @@
+"""Learn a contact skill with SAC, fast on a 2-core CPU, resumably.
+
+One gradient step costs several milliseconds here and bounds everything, so the trainer
+spends them where the field says they pay (FINDINGS.md): the policy is a residual over
+the PD prior (it starts as good as the prior), the demos' transitions are half of every
+batch (RLPD), two envs step on the two cores while the learner updates. The run writes a
+checkpoint every ``checkpoint_every_s`` and on Ctrl-C; a rerun with the same settings
+resumes from it, budget included. The learning curve goes to ``curve.csv``; SB3's own
+scalars to ``sb3/progress.csv`` (TensorBoard too when it is installed).
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from lfdc.errors import LfdcError
+from lfdc.skills_lib.learned.checkpoint import (
+    RunState,
+    has_checkpoint,
+    load_checkpoint,
+    save_checkpoint,
+)
+from lfdc.skills_lib.learned.config import LearnConfig
+from lfdc.skills_lib.learned.demos import DemoSource, load_demos
+from lfdc.skills_lib.learned.env import ContactEnv
+from lfdc.skills_lib.learned.evaluate import EVAL_SEED_BASE, EvalResult, evaluate, sb3_policy
+from lfdc.skills_lib.learned.spec import ContactSpec
+
+if TYPE_CHECKING:
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.vec_env import VecEnv
+
+CURVE_FILE = "curve.csv"
+CURVE_EVERY_S = 10.0  # a learning-curve row this often (wall clock)
+SUCCESS_WINDOW = 20  # the progress bar's success rate: over the last this many episodes
+Progress = Callable[[int, float, float | None], None]  # env steps, minutes, success rate
+
+
+@dataclass
+class LearnResult:
+    """What a run produced: the model, its scores and where they came from."""
+
+    model: Any
+    spec: ContactSpec
+    config: LearnConfig
+    env_steps: int
+    wall_s: float
+    episodes: int
+    evaluation: EvalResult
+    prior_evaluation: EvalResult | None
+    demos: list[DemoSource] = field(default_factory=list)
+    demo_transitions: int = 0
+    resumed_from_steps: int | None = None
+    run_dir: Path | None = None
+
+    def metrics(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "env_steps": self.env_steps,
+            "train_wall_s": round(self.wall_s, 1),
+            "episodes": self.episodes,
+            "demo_transitions": self.demo_transitions,
+            "eval_scene_seeds": [EVAL_SEED_BASE, EVAL_SEED_BASE + self.evaluation.trials - 1],
+            "eval": self.evaluation.to_json(),
+        }
+        if self.prior_evaluation is not None:
+            out["prior_alone_eval"] = self.prior_evaluation.to_json()
+        return out
+
+
+def make_env(spec: ContactSpec, config: LearnConfig, scorer_dir: Path | None = None) -> ContactEnv:
+    """The env of ``spec`` with ``config``'s reward, prior and action repeat (picklable)."""
+    scorer = None
+    if config.reward in ("full", "classifier"):
+        from lfdc.skills_lib.learned.classifier_reward import load_scorer
+
+        if scorer_dir is None:
+            raise LfdcError(f"--reward {config.reward} needs a trained goal classifier")
+        scorer = load_scorer(scorer_dir, spec)
+    return ContactEnv(
+        spec,
+        reward=config.reward,
+        prior=config.prior,
+        residual_scale=config.residual_scale,
+        action_repeat=config.action_repeat,
+        scorer=scorer,
+    )
+
+
+def _vec_env(spec: ContactSpec, config: LearnConfig, scorer_dir: Path | None) -> VecEnv:
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    cls = SubprocVecEnv if config.vec == "subproc" and config.n_envs > 1 else DummyVecEnv
+    return make_vec_env(
+        partial(make_env, spec, config, scorer_dir),
+        n_envs=config.n_envs,
+        seed=config.seed,
+        vec_env_cls=cls,
+    )
+
+
+def _new_model(env: VecEnv, config: LearnConfig) -> SAC:
+    from stable_baselines3 import SAC
+
+    from lfdc.skills_lib.learned.buffer import DemoMixReplayBuffer
+    from lfdc.skills_lib.learned.policy import MultiRobotSACPolicy
+
+    return SAC(
+        MultiRobotSACPolicy,
+        env,
+        learning_rate=config.learning_rate,
+        buffer_size=config.buffer_size,
+        learning_starts=config.learning_starts,
+        batch_size=config.batch_size,
+        gamma=config.gamma,
+        ent_coef=config.ent_coef,
+        train_freq=config.train_freq,
+        gradient_steps=config.gradient_steps,
+        replay_buffer_class=DemoMixReplayBuffer,
+        replay_buffer_kwargs={"demo_fraction": config.demo_fraction},
+        policy_kwargs={"net_arch": list(config.net_arch)},
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+    )
+
+
+def _set_logger(model: SAC, run_dir: Path) -> None:
+    from stable_baselines3.common.logger import configure
+
+    formats = ["csv"]
+    try:
+        import tensorboard  # noqa: F401
+
+        formats.append("tensorboard")
+    except ImportError:
+        pass
+    model.set_logger(configure(str(run_dir / "sb3"), formats))
+
+
+class _Budget:
+    """The run's clock and counters, carried over from a checkpoint."""
+
+    def __init__(self, config: LearnConfig, state: RunState | None, run_key: str) -> None:
+        self.config = config
+        self.run_key = run_key
+        self.wall_before = state.wall_s if state else 0.0
+        self.episodes = state.episodes if state else 0
+        self.t0 = time.perf_counter()
+        self.successes: deque[bool] = deque(maxlen=SUCCESS_WINDOW)
+
+    def wall_s(self) -> float:
+        return self.wall_before + time.perf_counter() - self.t0
+
+    def spent(self, steps: int) -> bool:
+        over_steps = self.config.max_steps is not None and steps >= self.config.max_steps
+        return over_steps or self.wall_s() >= self.config.budget_s
+
+    def success_rate(self) -> float | None:
+        return float(np.mean(self.successes)) if self.successes else None
+
+    def state(self, steps: int) -> RunState:
+        return RunState(steps, self.wall_s(), self.episodes, self.run_key)
+
+
+def _callback(model: SAC, budget: _Budget, run_dir: Path, on_progress: Progress | None) -> Any:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    curve = run_dir / CURVE_FILE
+    new_curve = not curve.exists()
+
+    class _Watch(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.last_ckpt = self.last_row = time.perf_counter()
+            if new_curve:
+                with curve.open("w", newline="") as fh:
+                    csv.writer(fh).writerow(
+                        ["env_steps", "wall_s", "episodes", "train_success_rate"]
+                    )
+
+        def _on_step(self) -> bool:
+            for done, info in zip(self.locals["dones"], self.locals["infos"], strict=True):
+                if done:
+                    budget.episodes += 1
+                    budget.successes.append(bool(info.get("is_success", False)))
+            now = time.perf_counter()
+            steps = self.num_timesteps
+            if now - self.last_row >= CURVE_EVERY_S:
+                self.last_row = now
+                rate = budget.success_rate()
+                with curve.open("a", newline="") as fh:
+                    csv.writer(fh).writerow(
+                        [
+                            steps,
+                            round(budget.wall_s(), 1),
+                            budget.episodes,
+                            "" if rate is None else round(rate, 3),
+                        ]
+                    )
+            if on_progress is not None:
+                on_progress(steps, budget.wall_s() / 60.0, budget.success_rate())
+            if now - self.last_ckpt >= budget.config.checkpoint_every_s:
+                self.last_ckpt = now
+                save_checkpoint(run_dir, model, budget.state(steps))
+            return not budget.spent(steps)
+
+    return _Watch()
+
+
+def train(
+    spec: ContactSpec,
+    config: LearnConfig,
+    run_dir: Path,
+    *,
+    demos_dir: Path | None = None,
+    scorer_dir: Path | None = None,
+    on_progress: Progress | None = None,
+) -> LearnResult:
+    """Train (or resume) a contact skill in ``run_dir`` until the budget is spent."""
+    import torch
+
+    torch.set_num_threads(1)  # the fastest setting here; the envs have the other core
+    run_dir.mkdir(parents=True, exist_ok=True)
+    run_key = config.run_key()
+    demo, sources = None, []
+    if config.demos and demos_dir is not None:
+        demo, sources = load_demos(
+            demos_dir,
+            spec,
+            reward=config.reward,
+            prior=config.prior,
+            residual_scale=config.residual_scale,
+            action_repeat=config.action_repeat,
+            cache_dir=run_dir / "demos",
+            limit=config.demo_limit,
+        )
+    env = _vec_env(spec, config, scorer_dir)
+    try:
+        state = None
+        if has_checkpoint(run_dir):
+            model, state = load_checkpoint(run_dir, env, run_key)
+        else:
+            model = _new_model(env, config)
+        model.replay_buffer.set_demos(demo)  # type: ignore[union-attr]
+        _set_logger(model, run_dir)
+        budget = _Budget(config, state, run_key)
+        if not budget.spent(model.num_timesteps):
+            try:
+                model.learn(
+                    total_timesteps=10**9,
+                    callback=_callback(model, budget, run_dir, on_progress),
+                    reset_num_timesteps=state is None,
+                )
+            except KeyboardInterrupt:
+                save_checkpoint(run_dir, model, budget.state(model.num_timesteps))
+                raise LfdcError(
+                    f"interrupted after {model.num_timesteps} env steps; the checkpoint is in "
+                    f"{run_dir}: run the same command again to resume"
+                ) from None
+        save_checkpoint(run_dir, model, budget.state(model.num_timesteps))
+    finally:
+        env.close()
+    return _finish(model, spec, config, budget, run_dir, sources, demo, state, scorer_dir)
+
+
+def _finish(
+    model: SAC,
+    spec: ContactSpec,
+    config: LearnConfig,
+    budget: _Budget,
+    run_dir: Path,
+    sources: list[DemoSource],
+    demo: Any,
+    state: RunState | None,
+    scorer_dir: Path | None,
+) -> LearnResult:
+    seeds = [EVAL_SEED_BASE + i for i in range(config.eval_scenes)]
+    env = make_env(spec, config, scorer_dir)
+    evaluation = evaluate(env, sb3_policy(model), seeds)
+    prior_eval = evaluate(env, None, seeds) if config.prior else None
+    return LearnResult(
+        model=model,
+        spec=spec,
+        config=config,
+        env_steps=int(model.num_timesteps),
+        wall_s=budget.wall_s(),
+        episodes=budget.episodes,
+        evaluation=evaluation,
+        prior_evaluation=prior_eval,
+        demos=sources,
+        demo_transitions=0 if demo is None else len(demo),
+        resumed_from_steps=None if state is None else state.env_steps,
+        run_dir=run_dir,
+    )
+
+
+__all__ = ["CURVE_FILE", "LearnResult", "make_env", "train"]
