@@ -5,7 +5,7 @@ touching the object), the object moving toward its goal (progress in metres or r
 scaled to order one), and the segment's end keypoint reached (the goal met, once).
 IK failure: no robot touching the object for a while, the object against the table's wall,
 the robots pressed together for a while. C(I) comes from a goal classifier looking at the
-rendered frame; the ``naive`` reward is the paper's baseline: a hand-made dense distance
+rendered frame; the ``naive`` reward is the paper's baseline: a hand-made dense progress
 term, nothing else.
 """
 
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 CONTACT_BONUS = 0.02  # per robot touching, per control tick: small beside progress
 PROGRESS_SCALE: dict[ContactMode, float] = {"transport": 0.1, "rotate": 1.0}  # m, rad per unit
 KEYPOINT_BONUS = 1.0  # the segment's end keypoint reached
-NAIVE_SCALE = 0.1  # naive reward: minus the error in these units, per control tick
+NAIVE_SCALE = 0.1  # naive reward: the w2 weight's size, so returns compare across rewards
 CONTACT_LOST_S = 2.0  # no robot touching the object this long: the push has failed
 ROBOTS_PRESSED_S = 1.0  # robots touching each other this long: colliding, not brushing
 
@@ -47,8 +47,10 @@ def ik_reward(events: StepEvents, mode: ContactMode) -> float:
 
 
 def naive_reward(events: StepEvents, mode: ContactMode) -> float:
-    """The naive baseline's dense reward: minus the goal error, no keypoints, no classifier."""
-    return -NAIVE_SCALE * events.error / PROGRESS_SCALE[mode]
+    """The naive baseline's hand-made dense reward: progress toward the goal, nothing else
+    (no keypoints, no classifier). Progress, not minus the distance: a reward that is
+    negative every step teaches a policy to end episodes early by failing."""
+    return NAIVE_SCALE * events.progress / PROGRESS_SCALE[mode]
 
 
 def step_reward(

@@ -1,0 +1,116 @@
+"""``lfdc learn``'s work: learn every missing skill a task file's ``learn:`` list names.
+
+Per entry: the contact spec from its segment, the goal classifier C(I) when the reward uses
+it (trained from the demo videos, stored with the skill), SAC in a run folder under the
+skills root that a rerun resumes, the skill stored under the first free version, and the
+task file's references to it updated in place (comments kept).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from lfdc.dsl.taskfile import load_task
+from lfdc.errors import LfdcError
+from lfdc.skills_lib.learned.config import config_for_reward
+from lfdc.skills_lib.learned.learn import LearnResult, Progress, train
+from lfdc.skills_lib.learned.skill_folder import store_skill
+from lfdc.skills_lib.learned.spec import (
+    RewardMode,
+    check_reward_mode,
+    contact_spec,
+    default_rotation_ok,
+    learn_entries,
+)
+
+RUNS_DIR = ".runs"  # under the skills root: one resumable run folder per skill and settings
+BUDGET = re.compile(r"^\s*(?P<n>\d+(?:\.\d+)?)\s*(?P<unit>h|m|min|s)?\s*$")
+UNIT_S = {"h": 3600.0, "m": 60.0, "min": 60.0, "s": 1.0, None: 1.0}
+
+
+@dataclass(frozen=True)
+class LearnedSkillRecord:
+    """One skill learned by :func:`learn_task`: where it went and how well it did."""
+
+    ref: str
+    folder: Path
+    result: LearnResult
+
+
+def parse_budget(text: str) -> float:
+    """``'30m'``, ``'90s'``, ``'1.5h'`` or plain seconds -> seconds (a user error otherwise)."""
+    match = BUDGET.match(text)
+    if not match or float(match["n"]) <= 0:
+        raise LfdcError(f"--budget: cannot read '{text}' (e.g. 30m, 90s, 1h)")
+    return float(match["n"]) * UNIT_S[match["unit"]]
+
+
+def _classifier_dir(demos: Path, task_path: Path, segment_id: str, seed: int, work: Path) -> Path:
+    from lfdc.skills_lib.learned.classifier_reward import _classifier_modules
+
+    _classifier_modules()  # a clear message when the module is not there
+    from lfdc.skills_lib.learned.goal_classifier import train_goal_classifier
+
+    folder = work / "classifier"
+    if not (folder / "classifier.json").exists():
+        task = load_task(task_path).task
+        train_goal_classifier(demos, task, segment_id, seed=seed).save(folder)
+    return folder
+
+
+def learn_task(
+    task_path: Path,
+    demos: Path,
+    skills_root: Path,
+    *,
+    skill: str | None = None,
+    budget_s: float = 1800.0,
+    reward: str = "full",
+    seed: int = 0,
+    on_progress: Callable[[str], Progress] | None = None,
+) -> list[LearnedSkillRecord]:
+    """Learn the task's skills (or ``skill``), store them and update the task file."""
+    mode: RewardMode = check_reward_mode(reward)
+    doc = load_task(task_path)
+    records = []
+    for entry in learn_entries(doc.task, skill):
+        spec = contact_spec(doc.task, entry)
+        if not default_rotation_ok(spec):
+            raise LfdcError(f"segments[{spec.segment_id}]: rotate skills learn a half turn only")
+        config = config_for_reward(mode, seed=seed, budget_s=budget_s)
+        name, _, version = entry.skill.partition("@")
+        run_dir = skills_root / RUNS_DIR / f"{name}-{config.run_key()}"
+        scorer_dir = None
+        if mode in ("full", "classifier"):
+            scorer_dir = _classifier_dir(demos, task_path, spec.segment_id, seed, run_dir)
+        progress = on_progress(entry.skill) if on_progress is not None else None
+        result = train(
+            spec, config, run_dir, demos_dir=demos, scorer_dir=scorer_dir, on_progress=progress
+        )
+        extra = {}
+        if scorer_dir is not None:
+            extra = {p.name: p for p in sorted(scorer_dir.iterdir()) if p.is_file()}
+        folder = store_skill(result, skills_root, name, int(version or 1), extra)
+        ref = folder.name
+        if ref != entry.skill:
+            _update_references(doc, entry.skill, ref)
+        records.append(LearnedSkillRecord(ref, folder, result))
+    return records
+
+
+def _update_references(doc: object, old: str, new: str) -> None:
+    """Point the task's segments and learn entry at ``new`` (comments kept)."""
+    task = doc.task  # type: ignore[attr-defined]
+    for i, seg in enumerate(task.segments):
+        if seg.skill == old:
+            doc.set(("segments", i, "skill"), new)  # type: ignore[attr-defined]
+    for i, entry in enumerate(task.learn):
+        if entry.skill == old:
+            doc.set(("learn", i, "skill"), new)  # type: ignore[attr-defined]
+    doc.save()  # type: ignore[attr-defined]
+
+
+__all__ = ["LearnedSkillRecord", "learn_task", "parse_budget"]
