@@ -32,10 +32,10 @@ def learn(
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from lfdc.skills_lib.learned.learn_task import learn_task, parse_budget
-    from lfdc.skills_lib.learned.skill_folder import default_skills_root
+    from lfdc.skills_lib.store import SkillStore
 
     budget_s = parse_budget(budget)
-    root = skills if skills is not None else default_skills_root()
+    store = SkillStore(skills)
     columns = (
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -55,7 +55,7 @@ def learn(
             return update
 
         records = learn_task(
-            task_file, demos, root, skill=skill, budget_s=budget_s, reward=reward, seed=seed,
+            task_file, demos, store, skill=skill, budget_s=budget_s, reward=reward, seed=seed,
             on_progress=progress_for,
         )  # fmt: skip
     for rec in records:

@@ -23,9 +23,10 @@ from lfdc.skills_lib.learned.config import LearnConfig
 from lfdc.skills_lib.learned.episode import contact_start
 from lfdc.skills_lib.learned.learn import train
 from lfdc.skills_lib.learned.skill import LearnedSkill
-from lfdc.skills_lib.learned.skill_folder import MANIFEST_FILE, POLICY_FILE, store_skill
+from lfdc.skills_lib.learned.skill_folder import POLICY_FILE, store_skill
 from lfdc.skills_lib.learned.spec import contact_spec, learn_entries
-from lfdc.skills_lib.registry import SkillRegistry, SkillSpec
+from lfdc.skills_lib.manifest import MANIFEST_FILE
+from lfdc.skills_lib.store import SkillStore, registry_with_store
 
 # No gradient step happens before learning_starts: the stored policy is SAC's initial one,
 # whose residual starts near zero, so the skill should push like the prior does.
@@ -41,15 +42,16 @@ def stored(tmp_path_factory: pytest.TempPathFactory) -> Path:
     task = load_task("examples/object_transport.yaml").task
     spec = contact_spec(task, learn_entries(task)[0])
     result = train(spec, replace(UNTRAINED, budget_s=600.0), root / ".runs" / "t")
-    return store_skill(result, root, "transport", 1)
+    return store_skill(result, SkillStore(root, shipped=False), "transport", 1).path
 
 
 def test_a_stored_skill_lists_every_file_with_its_sha256(stored: Path) -> None:
     manifest = json.loads((stored / MANIFEST_FILE).read_text())
     assert stored.name == "transport@1"
     assert manifest["kind"] == "learned" and manifest["signature"]["robots_min"] == 2
-    assert set(manifest["files"]) >= {POLICY_FILE}
-    assert "lfdc" in manifest["versions"] and "prior_alone_eval" in manifest["metrics"]
+    assert set(manifest["files"]) >= {POLICY_FILE, "curve.csv"}
+    assert "lfdc" in manifest["library_versions"] and "prior_alone_eval" in manifest["metrics"]
+    assert SkillStore(stored.parent, shipped=False).get("transport").ref == "transport@1"
 
 
 def test_storing_again_takes_the_next_version(stored: Path, tmp_path: Path) -> None:
@@ -58,7 +60,7 @@ def test_storing_again_takes_the_next_version(stored: Path, tmp_path: Path) -> N
     task = load_task("examples/object_transport.yaml").task
     spec = contact_spec(task, learn_entries(task)[0])
     result = train(spec, replace(UNTRAINED, budget_s=600.0), tmp_path / "run")
-    assert store_skill(result, root, "transport", 1).name == "transport@2"
+    assert store_skill(result, SkillStore(root, shipped=False), "transport", 1).ref == "transport@2"
 
 
 @pytest.mark.parametrize("damage", ["truncate", "edit"])
@@ -74,29 +76,22 @@ def test_a_damaged_policy_file_is_refused_naming_it(
     else:
         data[-10] ^= 0x01
         policy.write_bytes(bytes(data))
-    with pytest.raises(LfdcError, match=rf"{POLICY_FILE}: sha256 .* truncated or edited"):
-        LearnedSkill(path=folder).setup()
+    with pytest.raises(LfdcError, match=rf"refused: .*/{POLICY_FILE}: sha256 differs"):
+        LearnedSkill().setup(path=folder)
 
 
 def test_an_unreadable_manifest_is_refused_naming_it(stored: Path, tmp_path: Path) -> None:
     folder = tmp_path / stored.name
     shutil.copytree(stored, folder)
     (folder / MANIFEST_FILE).write_text("{ not json")
-    with pytest.raises(LfdcError, match=rf"{MANIFEST_FILE}: not a readable JSON manifest"):
-        LearnedSkill(path=folder).setup()
+    with pytest.raises(LfdcError, match=rf"{MANIFEST_FILE}: "):
+        LearnedSkill().setup(path=folder)
 
 
 def test_the_registry_makes_the_stored_skill_and_it_pushes_the_box_to_the_goal(
     stored: Path,
 ) -> None:
-    registry = SkillRegistry()
-    registry.register(
-        SkillSpec(
-            name="transport", version=1, kind="learned",
-            entry_point="lfdc.skills_lib.learned.skill:LearnedSkill",
-            goal_types=frozenset({"object_pose"}), per_robot=False, metadata={"path": str(stored)},
-        )
-    )  # fmt: skip
+    registry = registry_with_store(SkillStore(stored.parent, shipped=False))
     skill = registry.make("transport@1")
     start = contact_start("transport", 500, np.random.default_rng(0))
     world = World(start.scene)

@@ -21,7 +21,6 @@ from lfdc.geometry import convex_polygon_gap
 from lfdc.robot import DEFAULT_ROBOT, RobotModel
 from lfdc.sim.scene import object_outline
 from lfdc.skills_lib.learned.env import CONTROL_DT_S
-from lfdc.skills_lib.learned.integrity import sha256_of
 from lfdc.skills_lib.learned.observation import (
     ContactGoal,
     contact_observation,
@@ -31,6 +30,7 @@ from lfdc.skills_lib.learned.observation import (
 from lfdc.skills_lib.learned.prior import PushPrior
 from lfdc.skills_lib.learned.reward import StepEvents, step_reward
 from lfdc.skills_lib.learned.spec import ContactSpec, RewardMode
+from lfdc.skills_lib.manifest import sha256_file
 
 TOUCH_GAP_M = 0.004  # a tracked robot this close to the box's outline is touching it
 DEMO_CACHE_FORMAT = 2  # bump when what is cached changes
@@ -221,7 +221,7 @@ def load_demos(
     key = f"{DEMO_CACHE_FORMAT}-{spec.mode}-{reward}-{prior}-{residual_scale}-{action_repeat}"
     parts, sources = [], []
     for video in videos:
-        sha = sha256_of(video)
+        sha = sha256_file(video)
         cached = cache_dir / f"{sha[:16]}-{key}.npz" if cache_dir is not None else None
         if cached is not None and cached.exists():
             with np.load(cached) as data:

@@ -1,49 +1,39 @@
-"""Files that must be what their manifest says: sha256 on write, checked again on read.
+"""A training checkpoint's files must be what its manifest says: sha256 on write, checked
+again on read, before torch or SB3 unpickles a byte of them.
 
-A checkpoint or a stored policy that was truncated (a full disk, a copy cut short) or
-edited is refused with a message naming the file, before torch or SB3 reads a byte of it.
+Hashing and comparing are the skill store's (:mod:`lfdc.skills_lib.manifest`); a checkpoint
+has its own small JSON manifest, so a truncated (a full disk, a copy cut short) or edited
+checkpoint is refused with a message naming the file.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 from typing import Any
 
 from lfdc.errors import LfdcError
 from lfdc.files import atomic_write_text
+from lfdc.skills_lib.manifest import file_problems, sha256_file
 
 
 class IntegrityError(LfdcError):
     """A file does not match the sha256 its manifest recorded (or cannot be read)."""
 
 
-def sha256_of(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def hash_files(folder: Path, names: list[str]) -> dict[str, str]:
     """{relative name: sha256} of ``names`` inside ``folder``."""
-    return {name: sha256_of(folder / name) for name in names}
+    return {name: sha256_file(folder / name) for name in names}
 
 
 def verify_files(folder: Path, files: dict[str, str], manifest: Path) -> None:
     """Raise :class:`IntegrityError` naming the first file missing or differing."""
-    for name, expected in files.items():
-        path = folder / name
-        if not path.is_file():
-            raise IntegrityError(f"{path}: missing (listed in {manifest})")
-        actual = sha256_of(path)
-        if actual != expected:
-            raise IntegrityError(
-                f"{path}: sha256 {actual[:12]}... does not match {manifest}'s {expected[:12]}... "
-                "(the file was truncated or edited); delete it and learn again"
-            )
+    problems = [p for p in file_problems(folder, files) if "extra file" not in p]
+    if problems:
+        raise IntegrityError(
+            f"{problems[0]} (checked against {manifest.name}): the file was truncated or "
+            "edited; delete the run folder to learn afresh"
+        )
 
 
 def read_manifest(path: Path) -> dict[str, Any]:
@@ -63,30 +53,4 @@ def write_manifest(path: Path, data: dict[str, Any]) -> None:
     atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
 
 
-def library_versions() -> dict[str, str]:
-    """The versions a saved policy depends on."""
-    import gymnasium
-    import numpy
-    import stable_baselines3
-    import torch
-
-    import lfdc
-
-    return {
-        "lfdc": lfdc.__version__,
-        "stable_baselines3": stable_baselines3.__version__,
-        "torch": torch.__version__,
-        "gymnasium": gymnasium.__version__,
-        "numpy": numpy.__version__,
-    }
-
-
-__all__ = [
-    "IntegrityError",
-    "hash_files",
-    "library_versions",
-    "read_manifest",
-    "sha256_of",
-    "verify_files",
-    "write_manifest",
-]
+__all__ = ["IntegrityError", "hash_files", "read_manifest", "verify_files", "write_manifest"]

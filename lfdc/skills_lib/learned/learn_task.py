@@ -25,8 +25,11 @@ from lfdc.skills_lib.learned.spec import (
     default_rotation_ok,
     learn_entries,
 )
+from lfdc.skills_lib.store import SkillStore
 
-RUNS_DIR = ".runs"  # under the skills root: one resumable run folder per skill and settings
+RUNS_DIR = (
+    ".runs"  # under the store's root (never listed): one resumable run per skill and settings
+)
 BUDGET = re.compile(r"^\s*(?P<n>\d+(?:\.\d+)?)\s*(?P<unit>h|m|min|s)?\s*$")
 UNIT_S = {"h": 3600.0, "m": 60.0, "min": 60.0, "s": 1.0, None: 1.0}
 
@@ -64,7 +67,7 @@ def _classifier_dir(demos: Path, task_path: Path, segment_id: str, seed: int, wo
 def learn_task(
     task_path: Path,
     demos: Path,
-    skills_root: Path,
+    store: SkillStore,
     *,
     skill: str | None = None,
     budget_s: float = 1800.0,
@@ -82,7 +85,7 @@ def learn_task(
             raise LfdcError(f"segments[{spec.segment_id}]: rotate skills learn a half turn only")
         config = config_for_reward(mode, seed=seed, budget_s=budget_s)
         name, _, version = entry.skill.partition("@")
-        run_dir = skills_root / RUNS_DIR / f"{name}-{config.run_key()}"
+        run_dir = store.root / RUNS_DIR / f"{name}-{config.run_key()}"
         scorer_dir = None
         if mode in ("full", "classifier"):
             scorer_dir = _classifier_dir(demos, task_path, spec.segment_id, seed, run_dir)
@@ -93,11 +96,10 @@ def learn_task(
         extra = {}
         if scorer_dir is not None:
             extra = {p.name: p for p in sorted(scorer_dir.iterdir()) if p.is_file()}
-        folder = store_skill(result, skills_root, name, int(version or 1), extra)
-        ref = folder.name
-        if ref != entry.skill:
-            _update_references(doc, entry.skill, ref)
-        records.append(LearnedSkillRecord(ref, folder, result))
+        stored = store_skill(result, store, name, int(version or 1), extra)
+        if stored.ref != entry.skill:
+            _update_references(doc, entry.skill, stored.ref)
+        records.append(LearnedSkillRecord(stored.ref, stored.path, result))
     return records
 
 

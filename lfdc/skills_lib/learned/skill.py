@@ -23,7 +23,8 @@ from lfdc.skills_lib.base import Observation, Skill, SkillTarget, Status, WheelC
 from lfdc.skills_lib.learned.env import CONTROL_DT_S, HOLD_S
 from lfdc.skills_lib.learned.observation import ContactGoal, contact_observation, goal_met
 from lfdc.skills_lib.learned.prior import PushPrior
-from lfdc.skills_lib.learned.skill_folder import POLICY_FILE, verified_manifest
+from lfdc.skills_lib.learned.skill_folder import POLICY_FILE, details_of
+from lfdc.skills_lib.manifest import verify_skill_folder
 
 # When the resolver does not say how big the object is: the middle of the boxes the
 # contact families draw (8-10 cm); only the prior's aim points use it.
@@ -35,31 +36,35 @@ class LearnedSkill(Skill):
 
     skill_id = "learned"
 
-    def __init__(self, spec: Any = None, path: str | Path | None = None) -> None:
-        self.spec = spec
+    def __init__(self) -> None:
+        self.folder: Path | None = None
+        self.policy: Any = None
+
+    def setup(self, spec: Any = None, path: str | Path | None = None, **resources: Any) -> None:
+        """Load the stored folder (``spec.metadata["path"]``, or ``path``), every file checked."""
+        from lfdc.skills_lib.learned.policy import MultiRobotSACPolicy
+
         folder = path if path is not None else (spec.metadata.get("path") if spec else None)
         if folder is None:
             raise LfdcError("a learned skill needs its folder (the registry's metadata 'path')")
         self.folder = Path(folder)
-        self.policy: Any = None
-
-    def setup(self, **resources: Any) -> None:
-        from lfdc.skills_lib.learned.policy import MultiRobotSACPolicy
-
-        self.manifest = verified_manifest(self.folder)
-        action = self.manifest["action"]
-        self.prior_on = bool(action["prior"])
-        self.residual_scale = float(action["residual_scale"])
-        self.period_s = CONTROL_DT_S * int(action["action_repeat"])
-        self.robots_n = int(self.manifest["signature"]["robots_min"])
+        manifest = verify_skill_folder(self.folder)
+        details = details_of(manifest)
+        if not details or manifest.action is None:
+            raise LfdcError(f"{self.folder}: not a learned contact skill (no contact details)")
+        self.prior_on = bool(details["prior"])
+        self.residual_scale = float(details["residual_scale"])
+        self.period_s = CONTROL_DT_S * int(details["action_repeat"])
+        self.robots_n = int(manifest.signature.robots_min)
+        policy_path = self.folder / POLICY_FILE
         try:
-            self.policy = MultiRobotSACPolicy.load(str(self.folder / POLICY_FILE), device="cpu")
-        except Exception as exc:  # the hash matched, so this is a version mismatch
-            raise LfdcError(f"{self.folder / POLICY_FILE}: cannot load the policy ({exc})") from exc
-        shape = tuple(self.policy.action_space.shape)
-        if shape != tuple(action["shape"]):
+            self.policy = MultiRobotSACPolicy.load(str(policy_path), device="cpu")
+        except Exception as exc:  # the hash matched, so this is a library version mismatch
+            raise LfdcError(f"{policy_path}: cannot load the policy ({exc})") from exc
+        shape = list(self.policy.action_space.shape)
+        if shape != manifest.action.shape:
             raise LfdcError(
-                f"{self.folder / POLICY_FILE}: policy acts on {shape}, the manifest says {action['shape']}"
+                f"{policy_path}: the policy acts on {shape}, the manifest says {manifest.action.shape}"
             )
 
     def initialise(self, robots: Sequence[int], targets: Mapping[int, SkillTarget]) -> None:
@@ -71,7 +76,7 @@ class LearnedSkill(Skill):
         self.targets = dict(targets)
         target = targets[self.robots[0]]
         if target.object_id is None:
-            raise LfdcError(f"skill {self.folder.name}: the target names no object")
+            raise LfdcError(f"skill {self.name}: the target names no object")
         p = target.params
         theta = p.get("object_goal_theta")
         self.object_id = target.object_id
@@ -87,6 +92,10 @@ class LearnedSkill(Skill):
         self._action = np.zeros(2 * self.robots_n, dtype=np.float32)
         self._next_decision_s: float | None = None
         self._held_since: float | None = None
+
+    @property
+    def name(self) -> str:
+        return self.folder.name if self.folder is not None else "learned"
 
     def update(self, observation: Observation) -> tuple[Status, dict[int, WheelCommand]]:
         now = float(observation.time_s)
