@@ -45,6 +45,7 @@ class LearnConfig:
     # for the whole of a short budget; start at 0.05, still tuned automatically.
     ent_coef: str = "auto_0.05"
     net_arch: tuple[int, ...] = (64, 64)  # the paper's two layers of 64
+    critic_layer_norm: bool = False  # RLPD's LayerNorm in the critic
     checkpoint_every_s: float = 60.0
     eval_scenes: int = 20
 

@@ -51,7 +51,7 @@ TRAIN_SEED_BASE = 1_000_000
 TRAIN_SEED_SPAN = 1_000_000
 # Observations are of order one; a robot 2 m from the box (off an 0.8 m table) is not.
 OBSERVATION_BOUND = 20.0
-DEFAULT_RESIDUAL_SCALE = 0.5  # of the top wheel speed: room to correct, not to undo
+DEFAULT_RESIDUAL_SCALE = 0.2  # of the top wheel speed: 0.5 let SAC undo the prior (bench, commits)
 
 
 class GoalScorer(Protocol):

@@ -127,7 +127,10 @@ def _new_model(env: VecEnv, config: LearnConfig) -> SAC:
         gradient_steps=config.gradient_steps,
         replay_buffer_class=DemoMixReplayBuffer,
         replay_buffer_kwargs={"demo_fraction": config.demo_fraction},
-        policy_kwargs={"net_arch": list(config.net_arch)},
+        policy_kwargs={
+            "net_arch": list(config.net_arch),
+            "critic_layer_norm": config.critic_layer_norm,
+        },
         seed=config.seed,
         device="cpu",
         verbose=0,

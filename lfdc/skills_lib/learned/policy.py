@@ -75,16 +75,45 @@ class MultiRobotActor(Actor):
             self.log_std.bias.fill_(INITIAL_LOG_STD)
 
 
-class MultiRobotSACPolicy(SACPolicy):
-    """SB3's :class:`SACPolicy` whose actor is a :class:`MultiRobotActor`; MLP 64x64."""
+def with_layer_norm(q_net: nn.Sequential) -> nn.Sequential:
+    """The same MLP with a LayerNorm after every hidden linear layer (RLPD's critic: it
+    keeps Q from extrapolating wildly to actions the data never took)."""
+    layers: list[nn.Module] = []
+    linears = [m for m in q_net if isinstance(m, nn.Linear)]
+    for module in q_net:
+        layers.append(module)
+        if isinstance(module, nn.Linear) and module is not linears[-1]:
+            layers.append(nn.LayerNorm(module.out_features))
+    return nn.Sequential(*layers)
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
+
+class MultiRobotSACPolicy(SACPolicy):
+    """SB3's :class:`SACPolicy` whose actor is a :class:`MultiRobotActor`; MLP 64x64;
+    ``critic_layer_norm`` adds LayerNorm to the critic's hidden layers."""
+
+    def __init__(self, *args: Any, critic_layer_norm: bool = False, **kwargs: Any) -> None:
         kwargs.setdefault("net_arch", [64, 64])
+        self.critic_layer_norm = critic_layer_norm
         super().__init__(*args, **kwargs)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data["critic_layer_norm"] = self.critic_layer_norm
+        return data
 
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> Actor:
         actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
         return MultiRobotActor(**actor_kwargs).to(self.device)
+
+    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> Any:
+        critic = super().make_critic(features_extractor)
+        if self.critic_layer_norm:
+            for idx, q_net in enumerate(critic.q_networks):
+                normed = with_layer_norm(q_net)  # type: ignore[arg-type]
+                critic.add_module(f"qf{idx}", normed)
+                critic.q_networks[idx] = normed
+            critic.to(self.device)
+        return critic
 
 
 __all__ = ["MultiRobotActor", "MultiRobotSACPolicy", "PerRobotLinear"]
