@@ -149,3 +149,30 @@ def test_lfdc_learn_user_errors_are_one_line_and_exit_1(
     assert proc.returncode == 1
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0]
+
+
+def test_learning_a_task_stores_the_next_version_and_points_the_task_file_at_it(
+    stored: Path, tmp_path: Path
+) -> None:
+    from lfdc.sim.demonstrators.record import record_demo
+    from lfdc.skills_lib.learned.learn_task import learn_task
+
+    root = tmp_path / "skills"
+    shutil.copytree(stored, root / "transport@1")  # transport@1 is taken
+    demos = tmp_path / "demos"
+    record_demo("object_transport", 700_000, None, demos / "object_transport_700000.mp4")
+    task_file = tmp_path / "task.yaml"
+    shutil.copyfile("examples/object_transport.yaml", task_file)
+    tiny = {"vec": "dummy", "n_envs": 1, "max_steps": 120, "learning_starts": 60,
+            "batch_size": 32, "eval_scenes": 1}  # fmt: skip
+    records = learn_task(
+        task_file, demos, SkillStore(root, shipped=False), reward="ik", overrides=tiny
+    )
+    assert [r.ref for r in records] == ["transport@2"]
+    manifest = json.loads((root / "transport@2" / MANIFEST_FILE).read_text())
+    assert manifest["demos"][0]["sha256"] and manifest["metrics"]["env_steps"] == 120
+    text = task_file.read_text()
+    assert "skill: transport@2" in text and "transport@1" not in text
+    assert "# the new contact skill: push the box together into the zone" in text
+    doc = load_task(task_file)
+    assert doc.task.learn[0].skill == "transport@2"

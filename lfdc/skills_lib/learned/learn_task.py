@@ -9,9 +9,10 @@ task file's references to it updated in place (comments kept).
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from lfdc.dsl.taskfile import load_task
 from lfdc.errors import LfdcError
@@ -74,8 +75,13 @@ def learn_task(
     reward: str = "full",
     seed: int = 0,
     on_progress: Callable[[str], Progress] | None = None,
+    overrides: Mapping[str, Any] | None = None,
 ) -> list[LearnedSkillRecord]:
-    """Learn the task's skills (or ``skill``), store them and update the task file."""
+    """Learn the task's skills (or ``skill``), store them and update the task file.
+
+    ``overrides`` replace :class:`~lfdc.skills_lib.learned.config.LearnConfig` settings
+    (tests and benchmarks: tiny budgets, one env).
+    """
     mode: RewardMode = check_reward_mode(reward)
     doc = load_task(task_path)
     records = []
@@ -83,7 +89,7 @@ def learn_task(
         spec = contact_spec(doc.task, entry)
         if not default_rotation_ok(spec):
             raise LfdcError(f"segments[{spec.segment_id}]: rotate skills learn a half turn only")
-        config = config_for_reward(mode, seed=seed, budget_s=budget_s)
+        config = config_for_reward(mode, seed=seed, budget_s=budget_s, **(overrides or {}))
         name, _, version = entry.skill.partition("@")
         run_dir = store.root / RUNS_DIR / f"{name}-{config.run_key()}"
         scorer_dir = None
