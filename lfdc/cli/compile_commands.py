@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from lfdc.cli.options import LEGACY_SEED_MODULUS, seed_option
+
 classifier_app = typer.Typer(
     help="Train and inspect the segment-skill classifier.", no_args_is_help=True
 )
@@ -28,11 +30,24 @@ def compile(
     name: Annotated[
         str | None, typer.Option("--name", help="task name (default: inferred)")
     ] = None,
+    skills_dir: Annotated[
+        Path | None,
+        typer.Option(
+            "--skills",
+            help="skill store whose skills the task may reuse (default: $LFDC_SKILLS, else "
+            "the per-user data folder)",
+        ),
+    ] = None,
 ) -> None:
-    """Compile a demonstration video into a task file."""
+    """Compile a demonstration video into a task file (missing output folders are created)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from lfdc.cli.options import check_outputs
     from lfdc.compiler.compile import compile_video
+    from lfdc.skills_lib.store import SkillStore, registry_with_store
+
+    check_outputs([video, profile], [output, timeline, debug_video, tracks_out])
+    registry = registry_with_store(SkillStore(skills_dir))  # stored skills are reused
 
     prof = None
     if profile is not None:
@@ -51,7 +66,7 @@ def compile(
         def progress(done: int, total: int) -> None:
             bar.update(job, completed=done, total=total or None)
 
-        result = compile_video(video, profile=prof, progress=progress, name=name)
+        result = compile_video(video, profile=prof, progress=progress, name=name, registry=registry)
     result.save(output)
     if tracks_out is not None:
         result.tracks.save(tracks_out)
@@ -79,24 +94,31 @@ def train_classifier(
     record_per_task: Annotated[
         int,
         typer.Option(
-            "--record-per-task", help="first record this many demos of each task into --demos"
+            "--record-per-task",
+            min=0,
+            max=100_000,
+            help="first record this many demos of each task into --demos",
         ),
     ] = 0,
     record_strong_per_task: Annotated[
         int,
         typer.Option(
             "--record-strong-per-task",
+            min=0,
+            max=100_000,
             help="and this many more through a poor camera (EffectsSpec.strong), so the tree "
             "learns segments as noise, blur and uneven light show them",
         ),
     ] = 0,
     seed: Annotated[
         int,
-        typer.Option(
-            help="seed of the tree; recorded demos use seeds seed*1000+1000+i (poor camera: +500)"
+        seed_option(
+            "seed of the tree (any integer); recorded demos use seeds seed*1000+1000+i "
+            "(poor camera: +500)",
+            LEGACY_SEED_MODULUS,
         ),
     ] = 0,
-    version: Annotated[int, typer.Option(help="version to store it as")] = 7,
+    version: Annotated[int, typer.Option(min=1, help="version to store it as")] = 7,
     output: Annotated[
         Path | None,
         typer.Option("-o", "--output", help="folder to write (default: the skill library)"),
@@ -105,10 +127,12 @@ def train_classifier(
     """Train the segment classifier from labelled segments of recorded demos."""
     from rich.progress import track
 
+    from lfdc.cli.options import check_outputs
     from lfdc.compiler import classifier as clf
     from lfdc.compiler.labelled import label_demo, label_sequences, training_matrix
     from lfdc.errors import LfdcError
 
+    check_outputs([demos], [output], folders=True)
     if record_per_task or record_strong_per_task:
         from lfdc.sim.demonstrators.record import record_demo
         from lfdc.sim.families import FAMILIES
@@ -165,7 +189,7 @@ def show_classifier(
 
     from lfdc.compiler import classifier as clf
 
-    model = clf.load(folder)
+    model = clf.load(folder, sklearn=True)
     typer.echo(
         f"{model.id}: labels {', '.join(model.manifest['labels'])}; trained on {sum(model.manifest['training_counts'].values())} segments"
     )
