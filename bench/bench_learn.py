@@ -62,14 +62,15 @@ def plot_curve(csv_path: Path, png_path: Path, title: str) -> None:
     rows = [r for r in csv.DictReader(csv_path.open()) if r["train_success_rate"]]
     if not rows:
         return
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot([float(r["wall_s"]) / 60 for r in rows], [float(r["train_success_rate"]) for r in rows])
-    ax.set_xlabel("minutes of learning")
-    ax.set_ylabel(f"train success (last {20} episodes)")
-    ax.set_ylim(0, 1.05)
-    ax.set_title(title)
-    top = ax.secondary_xaxis("top")
-    top.set_xlabel("")
+    rate = [float(r["train_success_rate"]) for r in rows]
+    fig, (by_steps, by_minutes) = plt.subplots(1, 2, figsize=(9, 3.5), sharey=True)
+    by_steps.plot([int(r["env_steps"]) for r in rows], rate)
+    by_steps.set_xlabel("env steps")
+    by_steps.set_ylabel("train success (last 20 episodes)")
+    by_minutes.plot([float(r["wall_s"]) / 60 for r in rows], rate)
+    by_minutes.set_xlabel("minutes of learning")
+    by_steps.set_ylim(0, 1.05)
+    fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(png_path, dpi=100)
     plt.close(fig)
@@ -130,7 +131,14 @@ def main() -> None:
     parser.add_argument("--action-repeat", type=int, default=0)
     parser.add_argument("--work", type=Path, default=Path("/tmp/lfdc_bench_learn"))
     parser.add_argument("--fresh", action="store_true", help="ignore a checkpoint of the same run")
+    parser.add_argument("--replot", action="store_true", help="only redraw the PNGs from the CSVs")
     args = parser.parse_args()
+    if args.replot:
+        for mode in args.tasks:
+            curve = OUT.with_name(f"learn_curve_{mode}.csv")
+            reward = json.loads(OUT.read_text())[mode]["reward"]
+            plot_curve(curve, curve.with_suffix(".png"), f"{mode}: --reward {reward}")
+        return
     results = json.loads(OUT.read_text()) if OUT.exists() else {}
     for mode in args.tasks:
         results[mode] = bench_task(mode, args, args.work)
