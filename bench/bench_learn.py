@@ -141,6 +141,8 @@ def main() -> None:
         return
     results = json.loads(OUT.read_text()) if OUT.exists() else {}
     for mode in args.tasks:
+        if mode in results:  # earlier runs stay, newest first after the current one
+            results.setdefault("earlier", []).insert(0, {"task": mode, **results[mode]})
         results[mode] = bench_task(mode, args, args.work)
         results[mode]["measured_at"] = utc_now()
         results[mode]["machine"] = machine_info(load_average=list(os.getloadavg()))

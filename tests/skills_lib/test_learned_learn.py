@@ -25,7 +25,7 @@ from lfdc.skills_lib.learned.spec import ContactSpec, contact_spec, learn_entrie
 # Tiny but real: one env in-process (no start-up of worker processes), small batches.
 TINY = LearnConfig(
     reward="ik", vec="dummy", n_envs=1, batch_size=64, learning_starts=100, eval_scenes=2,
-    checkpoint_every_s=3600.0,
+    checkpoint_every_s=3600.0, select_scenes=2,
 )  # fmt: skip
 SCENES = [500, 501, 502, 503]
 
@@ -94,6 +94,9 @@ def test_an_interrupted_run_resumes_from_its_checkpoint(
     assert result.resumed_from_steps is not None and 250 <= result.resumed_from_steps < 400
     assert result.env_steps == 400
     assert result.demo_transitions > 0
+    # The validation-best policy (the start counts) is the one the run hands back.
+    assert (run / "best.json").exists() and result.selected_at_steps is not None
+    assert result.metrics()["selected_at_env_steps"] == result.selected_at_steps
 
 
 @pytest.mark.parametrize("damage", ["truncate", "edit"])

@@ -32,7 +32,7 @@ from lfdc.skills_lib.store import SkillStore, registry_with_store
 # whose residual starts near zero, so the skill should push like the prior does.
 UNTRAINED = LearnConfig(
     reward="ik", vec="dummy", n_envs=1, learning_starts=10_000, max_steps=50, eval_scenes=1,
-    checkpoint_every_s=3600.0,
+    checkpoint_every_s=3600.0, select_scenes=0,
 )  # fmt: skip
 
 
@@ -164,7 +164,7 @@ def test_learning_a_task_stores_the_next_version_and_points_the_task_file_at_it(
     task_file = tmp_path / "task.yaml"
     shutil.copyfile("examples/object_transport.yaml", task_file)
     tiny = {"vec": "dummy", "n_envs": 1, "max_steps": 120, "learning_starts": 60,
-            "batch_size": 32, "eval_scenes": 1}  # fmt: skip
+            "batch_size": 32, "eval_scenes": 1, "select_scenes": 0}  # fmt: skip
     records = learn_task(
         task_file, demos, SkillStore(root, shipped=False), reward="ik", overrides=tiny
     )

@@ -48,6 +48,10 @@ class LearnConfig:
     critic_layer_norm: bool = False  # RLPD's LayerNorm in the critic
     checkpoint_every_s: float = 60.0
     eval_scenes: int = 20
+    # Keep the policy that does best on this many validation scenes, tried this often
+    # (0 scenes: keep the last one).
+    select_scenes: int = 10
+    select_every_s: float = 60.0
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
@@ -63,7 +67,7 @@ class LearnConfig:
     def run_key(self) -> str:
         """What identifies a run for resuming: every setting except the budget's size."""
         d = self.to_json()
-        for k in ("budget_s", "max_steps", "checkpoint_every_s", "eval_scenes"):
+        for k in ("budget_s", "max_steps", "checkpoint_every_s", "eval_scenes", "select_every_s"):
             d.pop(k)
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
 

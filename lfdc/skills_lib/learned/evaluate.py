@@ -18,6 +18,7 @@ from lfdc.skills_lib.learned.env import TRAIN_SEED_BASE, ContactEnv
 
 Policy = Callable[[np.ndarray], np.ndarray]  # observation -> action (deterministic)
 EVAL_SEED_BASE = 800_000  # the trainer's own check after learning (bench uses others)
+VALIDATION_SEED_BASE = 850_000  # picking the best policy while learning
 
 
 @dataclass(frozen=True)
@@ -74,4 +75,11 @@ def sb3_policy(model: Any) -> Policy:
     return act
 
 
-__all__ = ["EVAL_SEED_BASE", "EvalResult", "Policy", "evaluate", "sb3_policy"]
+__all__ = [
+    "EVAL_SEED_BASE",
+    "VALIDATION_SEED_BASE",
+    "EvalResult",
+    "Policy",
+    "evaluate",
+    "sb3_policy",
+]

@@ -32,7 +32,19 @@ from lfdc.skills_lib.learned.checkpoint import (
 from lfdc.skills_lib.learned.config import LearnConfig
 from lfdc.skills_lib.learned.demos import DemoSource, load_demos
 from lfdc.skills_lib.learned.env import ContactEnv
-from lfdc.skills_lib.learned.evaluate import EVAL_SEED_BASE, EvalResult, evaluate, sb3_policy
+from lfdc.skills_lib.learned.evaluate import (
+    EVAL_SEED_BASE,
+    VALIDATION_SEED_BASE,
+    EvalResult,
+    evaluate,
+    sb3_policy,
+)
+from lfdc.skills_lib.learned.integrity import (
+    hash_files,
+    read_manifest,
+    verify_files,
+    write_manifest,
+)
 from lfdc.skills_lib.learned.spec import ContactSpec
 
 if TYPE_CHECKING:
@@ -40,6 +52,8 @@ if TYPE_CHECKING:
     from stable_baselines3.common.vec_env import VecEnv
 
 CURVE_FILE = "curve.csv"
+BEST_POLICY_FILE = "best_policy.pth"
+BEST_MANIFEST = "best.json"
 CURVE_EVERY_S = 10.0  # a learning-curve row this often (wall clock)
 SUCCESS_WINDOW = 20  # the progress bar's success rate: over the last this many episodes
 Progress = Callable[[int, float, float | None], None]  # env steps, minutes, success rate
@@ -61,6 +75,7 @@ class LearnResult:
     demo_transitions: int = 0
     resumed_from_steps: int | None = None
     run_dir: Path | None = None
+    selected_at_steps: int | None = None  # the validation-best policy's env steps
 
     def metrics(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -70,6 +85,7 @@ class LearnResult:
             "demo_transitions": self.demo_transitions,
             "eval_scene_seeds": [EVAL_SEED_BASE, EVAL_SEED_BASE + self.evaluation.trials - 1],
             "eval": self.evaluation.to_json(),
+            "selected_at_env_steps": self.selected_at_steps,
         }
         if self.prior_evaluation is not None:
             out["prior_alone_eval"] = self.prior_evaluation.to_json()
@@ -175,7 +191,57 @@ class _Budget:
         return RunState(steps, self.wall_s(), self.episodes, self.run_key)
 
 
-def _callback(model: SAC, budget: _Budget, run_dir: Path, on_progress: Progress | None) -> Any:
+class _BestPolicy:
+    """The policy that did best on the validation scenes so far, kept on disk.
+
+    Residual RL's safeguard: SAC's updates may make the policy worse than the prior it
+    started as, so every ``select_every_s`` the deterministic policy plays the validation
+    scenes (never trained on, never benchmarked) and the best one is what gets stored.
+    """
+
+    def __init__(
+        self, spec: ContactSpec, config: LearnConfig, run_dir: Path, scorer_dir: Path | None
+    ) -> None:
+        self.config, self.run_dir = config, run_dir
+        self.seeds = [VALIDATION_SEED_BASE + i for i in range(config.select_scenes)]
+        self.env = make_env(spec, config, scorer_dir) if self.seeds else None
+        self.score: tuple[int, float] | None = None
+        self.env_steps: int | None = None
+        manifest = run_dir / BEST_MANIFEST
+        if manifest.exists():
+            data = read_manifest(manifest)
+            verify_files(run_dir, data["files"], manifest)
+            self.score = (int(data["score"][0]), float(data["score"][1]))
+            self.env_steps = int(data["env_steps"])
+
+    def offer(self, model: SAC, steps: int) -> None:
+        if self.env is None:
+            return
+        result = evaluate(self.env, sb3_policy(model), self.seeds)
+        score = (result.successes, result.mean_return)
+        if self.score is None or score > self.score:
+            self.score, self.env_steps = score, steps
+            model.policy.save(self.run_dir / BEST_POLICY_FILE)
+            write_manifest(
+                self.run_dir / BEST_MANIFEST,
+                {"score": list(score), "env_steps": steps, "trials": len(self.seeds),
+                 "files": hash_files(self.run_dir, [BEST_POLICY_FILE])},
+            )  # fmt: skip
+
+    def restore(self, model: SAC) -> None:
+        """Put the best weights into ``model`` (after the last checkpoint was written)."""
+        import torch
+
+        if self.score is not None:
+            saved = torch.load(
+                self.run_dir / BEST_POLICY_FILE, map_location="cpu", weights_only=False
+            )
+            model.policy.load_state_dict(saved["state_dict"])
+
+
+def _callback(
+    model: SAC, budget: _Budget, run_dir: Path, on_progress: Progress | None, best: _BestPolicy
+) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
     curve = run_dir / CURVE_FILE
@@ -183,7 +249,9 @@ def _callback(model: SAC, budget: _Budget, run_dir: Path, on_progress: Progress 
 
     class _Watch(BaseCallback):
         def _on_training_start(self) -> None:
-            self.last_ckpt = self.last_row = time.perf_counter()
+            self.last_ckpt = self.last_row = self.last_select = time.perf_counter()
+            if best.score is None:
+                best.offer(model, self.num_timesteps)  # the policy SAC starts from
             if new_curve:
                 with curve.open("w", newline="") as fh:
                     csv.writer(fh).writerow(
@@ -211,6 +279,9 @@ def _callback(model: SAC, budget: _Budget, run_dir: Path, on_progress: Progress 
                     )
             if on_progress is not None:
                 on_progress(steps, budget.wall_s() / 60.0, budget.success_rate())
+            if now - self.last_select >= budget.config.select_every_s:
+                self.last_select = now
+                best.offer(model, steps)
             if now - self.last_ckpt >= budget.config.checkpoint_every_s:
                 self.last_ckpt = now
                 save_checkpoint(run_dir, model, budget.state(steps))
@@ -256,11 +327,12 @@ def train(
         model.replay_buffer.set_demos(demo)  # type: ignore[union-attr]
         _set_logger(model, run_dir)
         budget = _Budget(config, state, run_key)
+        best = _BestPolicy(spec, config, run_dir, scorer_dir)
         if not budget.spent(model.num_timesteps):
             try:
                 model.learn(
                     total_timesteps=10**9,
-                    callback=_callback(model, budget, run_dir, on_progress),
+                    callback=_callback(model, budget, run_dir, on_progress, best),
                     reset_num_timesteps=state is None,
                 )
             except KeyboardInterrupt:
@@ -270,9 +342,13 @@ def train(
                     f"{run_dir}: run the same command again to resume"
                 ) from None
         save_checkpoint(run_dir, model, budget.state(model.num_timesteps))
+        best.offer(model, model.num_timesteps)
+        best.restore(model)
     finally:
         env.close()
-    return _finish(model, spec, config, budget, run_dir, sources, demo, state, scorer_dir)
+    result = _finish(model, spec, config, budget, run_dir, sources, demo, state, scorer_dir)
+    result.selected_at_steps = best.env_steps
+    return result
 
 
 def _finish(
