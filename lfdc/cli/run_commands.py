@@ -39,6 +39,36 @@ SkillsOption = Annotated[
 ]
 
 
+SensingOption = Annotated[
+    str,
+    typer.Option(
+        "--sensing",
+        help="what the robots act on: camera (rendered, tracked, one frame late) or state",
+    ),
+]
+VariantsOption = Annotated[
+    bool,
+    typer.Option(
+        "--variants", help="harder random scenes: a moving intruder in half the intruder scenes"
+    ),
+]
+FaultsOption = Annotated[
+    str | None,
+    typer.Option("--faults", help="faults drawn per trial from its seed: hand,marker,stuck,slip"),
+]
+
+
+def _sensing_and_faults(sensing: str, faults: str | None) -> tuple[str, tuple[str, ...]]:
+    """Checked ``--sensing`` and ``--faults`` values (one clear error for a bad name)."""
+    from lfdc.errors import LfdcError
+    from lfdc.runtime.camera_sensing import SENSING_KINDS
+    from lfdc.sim.faults import parse_faults
+
+    if sensing not in SENSING_KINDS:
+        raise LfdcError(f"--sensing: '{sensing}' is not one of {', '.join(SENSING_KINDS)}")
+    return sensing, parse_faults(faults)
+
+
 def _require_skills(task: TaskGraph, task_file: Path, skills_dir: Path | None) -> SkillRegistry:
     """The apriori skills and the store's learned ones, holding every skill the task runs:
     else one line naming the missing one, before any work."""
@@ -66,6 +96,9 @@ def run(
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="no live progress line")] = False,
     skills_dir: SkillsOption = None,
+    sensing: SensingOption = "camera",
+    faults: FaultsOption = None,
+    variants: VariantsOption = False,
 ) -> None:
     """Run TASK once in the simulator and judge it; exit 1 if it fails."""
     from contextlib import nullcontext
@@ -76,26 +109,29 @@ def run(
 
     from lfdc.errors import ExecutionError, LfdcError
     from lfdc.runtime.trial import run_trial, task_family
-    from lfdc.sim.generate import generate_scene
+    from lfdc.sim.generate import evaluation_scene
     from lfdc.sim.scene import load_scene
 
     check_outputs([task_file, scene_file], [record])
     if record is not None and record.suffix.lower() != ".mp4":
         raise LfdcError(f"{record}: the video must be an .mp4 file")
     task = _load_checked(task_file)
+    sensing_kind, fault_kinds = _sensing_and_faults(sensing, faults)
     registry = _require_skills(task, task_file, skills_dir)
     if scene_file is not None:
         if robots is not None:
             raise LfdcError("--robots applies to random scenes; edit the scene file instead")
         scene = load_scene(scene_file)
     else:
-        scene = generate_scene(task_family(task).name, seed, robots)
+        scene = evaluation_scene(task_family(task).name, seed, robots, variants=variants)
     console = Console(stderr=True)
     recorder = _Recorder(scene, record) if record is not None else None
     try:
         with Live(console=console, transient=True) if not quiet else nullcontext() as live:
 
             def progress(executor: object) -> None:
+                if recorder is not None:
+                    recorder.note(executor)
                 if live is not None and executor.ticks % 5 == 0:  # type: ignore[attr-defined]
                     live.update(executor.status_line())  # type: ignore[attr-defined]
 
@@ -105,6 +141,8 @@ def run(
                 on_tick=progress,
                 on_step=recorder.on_step if recorder is not None else None,
                 registry=registry,
+                sensing=sensing_kind,  # type: ignore[arg-type]
+                faults=fault_kinds,
             )
         if recorder is not None:
             recorder.close()
@@ -148,6 +186,9 @@ def eval_(
         typer.Option("--workers", min=1, max=MAX_WORKERS, help="processes; default: one per core"),
     ] = None,
     skills_dir: SkillsOption = None,
+    sensing: SensingOption = "camera",
+    faults: FaultsOption = None,
+    variants: VariantsOption = False,
 ) -> None:
     """Run TASK on many random scenes of its family, in parallel, and report the success rate."""
     from rich.console import Console
@@ -158,6 +199,7 @@ def eval_(
 
     check_outputs([task_file], [json_out])
     task = _load_checked(task_file)
+    sensing_kind, fault_kinds = _sensing_and_faults(sensing, faults)
     registry = _require_skills(task, task_file, skills_dir)
     console = Console()
     with Progress(console=Console(stderr=True), transient=True) as bar:
@@ -171,6 +213,9 @@ def eval_(
             task_file=str(task_file),
             on_result=lambda _: bar.advance(job),
             registry=registry,
+            sensing=sensing_kind,  # type: ignore[arg-type]
+            faults=fault_kinds,  # type: ignore[arg-type]
+            variants=variants,
         )
     table = Table(title=f"{task.task}: {report.successes}/{trials} succeeded")
     for column in ("trial", "scene seed", "robots", "outcome", "sim s", "reason"):
@@ -224,10 +269,21 @@ class _Recorder:
             raise VideoError(f"{out}: cannot open an mp4v video writer")
         self.every = max(1, round(60.0 / cam_spec.fps))
         self.steps = 0
+        self.sensed: object = None  # what the executor acted on, drawn over each frame
+        self.robot_ids: list[int] = [r.id for r in scene.robots]  # type: ignore[attr-defined]
+
+    def note(self, executor: object) -> None:
+        self.sensed = executor.sensor.last_sensed  # type: ignore[attr-defined]
 
     def on_step(self, world: object) -> None:
+        from lfdc.runtime.camera_sensing import draw_sensed
+
         if self.steps % self.every == 0:
-            self.writer.write(self.camera.render(world.state()))  # type: ignore[attr-defined]
+            frame = self.camera.render(world.state())  # type: ignore[attr-defined]
+            if self.sensed is not None:
+                h = self.camera.homography_table_to_pixel
+                frame = draw_sensed(frame, self.sensed, self.robot_ids, h)  # type: ignore[arg-type]
+            self.writer.write(frame)
         self.steps += 1
 
     def close(self) -> None:

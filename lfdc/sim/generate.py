@@ -22,4 +22,24 @@ def generate_scene(
     return (families or FAMILIES).get(family).generate_scene(seed, robots)
 
 
-__all__ = ["generate_scene"]
+def evaluation_scene(
+    family: str,
+    seed: int,
+    robots: int | None = None,
+    *,
+    variants: bool = True,
+    families: FamilyRegistry | None = None,
+) -> Scene:
+    """The scene a trial runs on: :func:`generate_scene` and, with ``variants``, the
+    family's evaluation variant
+    (:attr:`~lfdc.sim.families.registry.TaskFamily.evaluation_variant`), if it has one."""
+    from lfdc.sim.families import FAMILIES
+
+    record = (families or FAMILIES).get(family)
+    scene = record.generate_scene(seed, robots)
+    if not variants or record.evaluation_variant is None:
+        return scene
+    return record.evaluation_variant(scene)
+
+
+__all__ = ["evaluation_scene", "generate_scene"]

@@ -1,1 +1,1 @@
-"""Learned contact skills: the goal classifier C(I), the contact env, multi-robot SAC, the learned skill."""
+"""Learned contact skills: the goal classifier C(I), the SAC env and policy, the learner."""
