@@ -127,7 +127,7 @@ def test_the_registry_makes_the_stored_skill_and_it_pushes_the_box_to_the_goal(
         (["--budget", "soon"], "--budget: cannot read 'soon'"),
         (["--reward", "fancy"], "--reward: unknown reward 'fancy'"),
         (["--skill", "rotate"], "--skill: task 'object_transport' does not learn 'rotate'"),
-        (["--reward", "full"], "goal classifier C(I) is not part of this build"),
+        (["--budget", "0m"], "--budget: cannot read '0m'"),
     ],
 )
 def test_lfdc_learn_user_errors_are_one_line_and_exit_1(

@@ -45,7 +45,6 @@ class ClassifierScorer:
     def start(self, episode: EpisodeStart) -> None:
         from lfdc.sim.camera import OverheadCamera
 
-        _, goal_view = _classifier_modules()
         scene = episode.scene
         self._camera = OverheadCamera(scene.camera, scene.table, seed=episode.scene_seed)
         self._table_to_pixel = self._camera.homography_table_to_pixel()
@@ -54,11 +53,8 @@ class ClassifierScorer:
             centre, heading = episode.goal.goal_xy, 0.0
         else:
             centre, heading = (box.x, box.y), float(box.theta)
-        self._view = goal_view(
-            centre_xy=(float(centre[0]), float(centre[1])),
-            heading_rad=float(math.remainder(heading, 2 * math.pi)),
-            half_extent_m=float(self.classifier.half_extent_m),
-            size_px=int(self.classifier.size_px),
+        self._view = self.classifier.view(
+            (float(centre[0]), float(centre[1])), float(math.remainder(heading, 2 * math.pi))
         )
 
     def __call__(self, state: WorldState) -> float:

@@ -56,7 +56,7 @@ def _classifier_dir(demos: Path, task_path: Path, segment_id: str, seed: int, wo
     from lfdc.skills_lib.learned.classifier_reward import _classifier_modules
 
     _classifier_modules()  # a clear message when the module is not there
-    from lfdc.skills_lib.learned.goal_classifier import train_goal_classifier
+    from lfdc.skills_lib.learned.goal_training import train_goal_classifier
 
     folder = work / "classifier"
     if not (folder / "classifier.json").exists():
