@@ -46,6 +46,10 @@ from lfdc.skills_lib.base import SkillTarget
 PRECONTACT_TOLERANCE_M = 0.01
 # A robot at its contact point may stand this far off it (it stops where it touches).
 CONTACT_TOLERANCE_M = 0.02
+# Turning pushers press this fraction of the object's side in from its corners: the longest
+# lever that still bears on the face (the demonstrators' and the learned skill's; at a robot
+# radius in, the pushing prior turned 7 of 30 boxes, from here 22 of 30).
+ROTATE_CORNER_INSET = 0.08
 # A robot comes in to its pre-contact point straight along the face normal from this far out.
 ENTRY_M = 0.05
 # Neighbours at their pre-contact points stand at least this far apart, so each can turn in
@@ -92,7 +96,7 @@ class ContactResolver(GoalResolver):
         if self.goal.mode == "rotate":
             return plan_rotate_contacts(
                 pose, footprint, n_robots=len(self.robots), standoff_m=standoff,
-                segment_id=self.segment.id,
+                corner_inset_m=ROTATE_CORNER_INSET * spec.size_m, segment_id=self.segment.id,
             )  # fmt: skip
         return plan_push_contacts(
             pose, footprint, len(self.robots), goal_xy=self._toward_xy(view),
@@ -217,6 +221,7 @@ class ObjectPoseResolver(GoalResolver):
         params = {
             "object_goal_xy": xy,
             "object_goal_theta": theta,
+            "object_size_m": view.objects[oid].size_m,
             "position_tolerance_m": self.goal.position_tolerance_m,
             "rotation_tolerance_rad": getattr(self.goal, "rotation_tolerance_rad", None),
             "table_size": view.table_size,

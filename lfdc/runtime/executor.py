@@ -242,7 +242,15 @@ class Executor:
         errors = run.resolver.errors_m(view)
         tolerance = run.resolver.tolerance_m
         names = {f"robot:{r}" for r, e in zip(run.robots, errors, strict=True) if e > tolerance}
+        # The object a segment acts on (pushes, turns, touches) is no collision.
+        touched = {
+            self.binding.objects[ref]
+            for field, ref in goal_references(run.segment.goal)
+            if field == "object" and ref in self.binding.objects
+        }
         for pair, since in self._contact_since.items():
+            if pair & touched:
+                continue
             if names & pair and now - since >= self.config.collision_s:
                 a, b = sorted(pair)
                 return f"{a} and {b} have been in contact for {now - since:.1f} s (collision)"

@@ -314,9 +314,11 @@ class MoveToContact(PDSkill):
         at_goal: np.ndarray,
         distance_m: np.ndarray,
     ) -> np.ndarray:
-        touching = self._remaining_m(poses) <= self._tolerance
+        remaining = self._remaining_m(poses)
+        touching = remaining <= self._tolerance
         contact_range = self._param("contact_range_m", 0.002)
         moved_limit = self._param("object_moved_m", 0.003)
+        slack = self._param("contact_slack_m", 0.02)
         for i, r in enumerate(self.robots):
             reading = observation.proximity_m.get(r)
             if reading is not None:
@@ -326,7 +328,9 @@ class MoveToContact(PDSkill):
             start = self._object_start.get(oid) if oid is not None else None
             if start is not None and oid is not None and oid in observation.object_poses:
                 now_xy = np.asarray(observation.object_poses[oid], dtype=float)[:2]
-                if np.linalg.norm(now_xy - start) > moved_limit[i]:
+                # The object moving says this robot touches it only if it is at its contact
+                # point (a partner's push moves it too).
+                if np.linalg.norm(now_xy - start) > moved_limit[i] and remaining[i] <= slack[i]:
                     touching[i] = True
         return touching
 
