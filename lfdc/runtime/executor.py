@@ -194,6 +194,15 @@ class Executor:
         run.runner.start(run.robots, targets)
         run.state = SegmentState.RUNNING
 
+    def _pushing_rows(self) -> list[int]:
+        """Rows of the robots now running a segment that moves an object (transport, turn)."""
+        return [
+            self.robot_index[r]
+            for run in self.runs.values()
+            if run.active and run.segment.goal.type in PLACING_GOAL_TYPES
+            for r in run.robots
+        ]
+
     def _left_alone(self, run: SegmentRun, view: WorldView) -> str | None:
         """Why ``run`` is skipped: an object it is about was already where the task puts it
         when the first segment about it came up (sorting leaves a sorted object alone)."""
@@ -242,18 +251,25 @@ class Executor:
         errors = run.resolver.errors_m(view)
         tolerance = run.resolver.tolerance_m
         names = {f"robot:{r}" for r, e in zip(run.robots, errors, strict=True) if e > tolerance}
-        # The object a segment acts on (pushes, turns, touches) is no collision.
+        # The object a segment acts on (pushes, turns, touches, backs off) is no collision.
         touched = {
             self.binding.objects[ref]
             for field, ref in goal_references(run.segment.goal)
-            if field == "object" and ref in self.binding.objects
+            if ref in self.binding.objects
+            and (field == "object" or run.segment.goal.type == "clearance")
         }
+        team = (
+            {f"robot:{r}" for r in run.robots}
+            if run.segment.goal.type in PLACING_GOAL_TYPES
+            else set()
+        )  # pushers of one object may touch each other
         for pair, since in self._contact_since.items():
-            if pair & touched:
+            if pair & touched or pair <= team:
                 continue
-            if names & pair and now - since >= self.config.collision_s:
+            held = now - max(since, run.attempt_started_s)  # within this attempt
+            if names & pair and held >= self.config.collision_s:
                 a, b = sorted(pair)
-                return f"{a} and {b} have been in contact for {now - since:.1f} s (collision)"
+                return f"{a} and {b} have been in contact for {held:.1f} s (collision)"
         return None
 
     def _stalled(self, run: SegmentRun, view: WorldView) -> str | None:
@@ -427,7 +443,11 @@ class Executor:
                         wheels[self.robot_index[r]] = (left, right)
             wheels[self.seen_s < self.world.time_s] = 0.0  # unseen robots wait to be seen
             if self.config.give_way:
-                wheels = give_way(self.robot_hist[-1], wheels, self.limits.wheel_base_m)
+                yielded = give_way(self.robot_hist[-1], wheels, self.limits.wheel_base_m)
+                # Pushers of one object work side by side on purpose: they never yield.
+                pushing = self._pushing_rows()
+                yielded[pushing] = wheels[pushing]
+                wheels = yielded
             failed = [r for r in self.runs.values() if r.state is SegmentState.FAILED]
             if failed:
                 reason = f"segment '{failed[0].segment.id}' failed: {failed[0].reason}"
