@@ -170,7 +170,7 @@ def test_move_to_contact_creeps_until_touching(contact_x, start_y):
     assert speed <= 0.03 + 1e-9  # slowly
 
 
-def test_move_to_contact_stops_on_the_proximity_reading_or_when_the_object_moves():
+def test_move_to_contact_stops_on_the_proximity_reading_or_when_the_object_moves_at_it():
     target = SkillTarget(np.array([0.478, 0.3]), heading=0.0, object_id="box")
     status, _, poses, _ = run(
         MoveToContact(),
@@ -179,14 +179,15 @@ def test_move_to_contact_stops_on_the_proximity_reading_or_when_the_object_moves
         proximity=lambda p: {1: 0.5 - 0.02 - p[0, 0]},
     )
     assert status is Status.SUCCESS and 0.477 <= poses[0, 0] <= 0.48  # 2 mm from the face
-    moved = {"box": np.array([0.53, 0.3, 0.0])}
-    skill = MoveToContact()
-    skill.setup()
-    skill.initialise([1], {1: target})
-    skill.update(Observation(0.0, {1: np.array([0.40, 0.3, 0.0])}, moved))
-    moved = {"box": np.array([0.535, 0.3, 0.0])}
-    status, commands = skill.update(Observation(DT, {1: np.array([0.40, 0.3, 0.0])}, moved))
-    assert status is Status.SUCCESS and commands[1] == (0.0, 0.0)
+    # The object moving says "touching" to a robot at its contact point (within the slack)...
+    for x, touching in ((0.465, True), (0.40, False)):  # ...not to one far off: a partner's push
+        skill = MoveToContact()
+        skill.setup()
+        skill.initialise([1], {1: target})
+        pose = {1: np.array([x, 0.3, 0.0])}
+        skill.update(Observation(0.0, pose, {"box": np.array([0.53, 0.3, 0.0])}))
+        status, commands = skill.update(Observation(DT, pose, {"box": np.array([0.535, 0.3, 0.0])}))
+        assert (status is Status.SUCCESS and commands[1] == (0.0, 0.0)) is touching
 
 
 def test_move_to_contact_fails_when_the_object_is_not_there():
