@@ -17,18 +17,16 @@ half turn is always measured from where the object was when turning began.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from lfdc.angles import wrap_angle
 from lfdc.dsl.goals import ContactGoal, ObjectPoseGoal, ZoneByAttributeGoal
-from lfdc.dsl.graph import Segment
 from lfdc.errors import PlanError
 from lfdc.robot import DEFAULT_ROBOT
 from lfdc.runtime.allocation import allocate_slots
-from lfdc.runtime.binding import Binding
 from lfdc.runtime.goals import FACE_TOLERANCE_RAD, GoalResolver, WorldView, approach_path
 from lfdc.runtime.planner import (
     ROBOT_RADIUS_M,
@@ -61,15 +59,7 @@ PRECONTACT_PITCH_M = DEFAULT_ROBOT.size_m * math.sqrt(2) + 0.006
 class ContactResolver(GoalResolver):
     """``contact``: the planner's (pre-)contact points, one per robot, facing the object."""
 
-    def __init__(
-        self,
-        segment: Segment,
-        robots: Sequence[int],
-        binding: Binding,
-        memory: dict[str, Any] | None = None,
-    ) -> None:
-        super().__init__(segment, robots, binding, memory)
-        self.goal: ContactGoal = segment.goal  # type: ignore[assignment]
+    goal: ContactGoal
 
     @property
     def tolerance_m(self) -> float:
@@ -173,15 +163,7 @@ def spread(points: np.ndarray, pitch_m: float = PRECONTACT_PITCH_M) -> np.ndarra
 class ObjectPoseResolver(GoalResolver):
     """``object_pose``: the object's goal, relative to a zone or to its own start pose."""
 
-    def __init__(
-        self,
-        segment: Segment,
-        robots: Sequence[int],
-        binding: Binding,
-        memory: dict[str, Any] | None = None,
-    ) -> None:
-        super().__init__(segment, robots, binding, memory)
-        self.goal: ObjectPoseGoal = segment.goal  # type: ignore[assignment]
+    goal: ObjectPoseGoal
 
     @property
     def tolerance_m(self) -> float:

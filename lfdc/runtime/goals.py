@@ -95,6 +95,11 @@ class GoalResolver(ABC):
         self.binding = binding
         self.memory: dict[str, Any] = {} if memory is None else memory
         self.targets: dict[int, SkillTarget] = {}
+        self.goal = segment.goal
+        self.prepare()
+
+    def prepare(self) -> None:  # noqa: B027 - optional hook
+        """Build what resolving needs once per attempt (a planner)."""
 
     def scene_object(self, entity: str) -> str:
         """The scene object an entity is bound to."""
@@ -172,15 +177,9 @@ class RingResolver(GoalResolver):
 
     moving = True
 
-    def __init__(
-        self,
-        segment: Segment,
-        robots: Sequence[int],
-        binding: Binding,
-        memory: dict[str, Any] | None = None,
-    ) -> None:
-        super().__init__(segment, robots, binding, memory)
-        self.goal: FormationRingGoal = segment.goal  # type: ignore[assignment]
+    goal: FormationRingGoal
+
+    def prepare(self) -> None:
         self.planner = RingPlanner(
             len(self.robots), min_separation_m=max(self.goal.min_separation_m, 0.05)
         )
@@ -250,15 +249,9 @@ class LineResolver(GoalResolver):
 
     moving = True
 
-    def __init__(
-        self,
-        segment: Segment,
-        robots: Sequence[int],
-        binding: Binding,
-        memory: dict[str, Any] | None = None,
-    ) -> None:
-        super().__init__(segment, robots, binding, memory)
-        self.goal: FormationLineGoal = segment.goal  # type: ignore[assignment]
+    goal: FormationLineGoal
+
+    def prepare(self) -> None:
         self.planner = LinePlanner(len(self.robots))
         self.rank: dict[int, int] | None = None
 
@@ -299,15 +292,7 @@ class LineResolver(GoalResolver):
 class RelativePoseResolver(GoalResolver):
     """``relative_pose``: an offset in the reference object's frame (same for every robot)."""
 
-    def __init__(
-        self,
-        segment: Segment,
-        robots: Sequence[int],
-        binding: Binding,
-        memory: dict[str, Any] | None = None,
-    ) -> None:
-        super().__init__(segment, robots, binding, memory)
-        self.goal: RelativePoseGoal = segment.goal  # type: ignore[assignment]
+    goal: RelativePoseGoal
 
     def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
         ref = self.object_pose(view, self.goal.reference)
@@ -337,15 +322,7 @@ class RelativePoseResolver(GoalResolver):
 class ClearanceResolver(GoalResolver):
     """``clearance``: get ``distance_m`` clear of the reference object (detach, retreat)."""
 
-    def __init__(
-        self,
-        segment: Segment,
-        robots: Sequence[int],
-        binding: Binding,
-        memory: dict[str, Any] | None = None,
-    ) -> None:
-        super().__init__(segment, robots, binding, memory)
-        self.goal: ClearanceGoal = segment.goal  # type: ignore[assignment]
+    goal: ClearanceGoal
 
     def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
         ref = self.object_pose(view, self.goal.reference)
