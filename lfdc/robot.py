@@ -16,6 +16,8 @@ from pydantic import Field
 from lfdc.dsl.vocab import StrictModel
 
 PosFloat = Annotated[float, Field(gt=0)]
+# Most robots one scene holds: the table's room and the control loop's rate (bench_world).
+MAX_ROBOTS = 10
 
 
 class RobotModel(StrictModel):
@@ -47,4 +49,4 @@ class RobotModel(StrictModel):
 
 DEFAULT_ROBOT = RobotModel()
 
-__all__ = ["DEFAULT_ROBOT", "RobotModel"]
+__all__ = ["DEFAULT_ROBOT", "MAX_ROBOTS", "RobotModel"]

@@ -18,7 +18,7 @@ from lfdc.cli.options import (
     check_outputs,
     seed_option,
 )
-from lfdc.sim.scene import MAX_ROBOTS
+from lfdc.robot import MAX_ROBOTS
 
 baseline_app = typer.Typer(
     help="The paper's naive-SAC baseline with hand-made rewards (intruder_attack, leader_follower).",

@@ -9,7 +9,7 @@ import typer
 
 from lfdc.cli.options import MAX_TRIALS, check_outputs, seed_option
 from lfdc.errors import LfdcError
-from lfdc.sim.scene import MAX_ROBOTS
+from lfdc.robot import MAX_ROBOTS
 
 demo_app = typer.Typer(
     help="Record demonstration videos (with ground truth beside them).", no_args_is_help=True

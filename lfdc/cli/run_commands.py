@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from lfdc.cli.options import MAX_TRIALS, MAX_WORKERS, check_outputs, seed_option
-from lfdc.sim.scene import MAX_ROBOTS
+from lfdc.robot import MAX_ROBOTS
 
 if TYPE_CHECKING:
     from lfdc.dsl.graph import TaskGraph

@@ -12,7 +12,7 @@ import typer
 from lfdc.cli.options import MAX_VIEW_SECONDS, bounded_float, check_outputs, seed_option
 from lfdc.errors import LfdcError, VideoError
 from lfdc.files import cannot_write
-from lfdc.sim.scene import MAX_ROBOTS
+from lfdc.robot import MAX_ROBOTS
 
 sim_app = typer.Typer(help="Scenes and the simulator.", no_args_is_help=True)
 

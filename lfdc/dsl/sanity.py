@@ -101,8 +101,8 @@ def _timeouts(task: TaskGraph) -> Iterator[Problem]:
 
 
 def _robot_counts(task: TaskGraph) -> Iterator[Problem]:
+    from lfdc.robot import MAX_ROBOTS
     from lfdc.sim.families import FAMILIES
-    from lfdc.sim.scene import MAX_ROBOTS
 
     most, where = MAX_ROBOTS, "the simulator"
     if task.family is not None and task.family in FAMILIES:

@@ -28,7 +28,7 @@ from lfdc.dsl.yamlio import (
 )
 from lfdc.errors import SceneFileError
 from lfdc.files import atomic_write_text
-from lfdc.robot import RobotModel
+from lfdc.robot import MAX_ROBOTS, RobotModel
 
 ArucoDictName = Literal[
     "DICT_4X4_50",
@@ -45,8 +45,6 @@ Point = tuple[float, float]
 
 # Largest robot id a marker may carry; 46..49 are the table corner markers.
 MAX_ROBOT_ID = 39
-# Most robots one scene holds: the table's room and the control loop's rate (bench_world).
-MAX_ROBOTS = 10
 # Most objects and zones: a table top crowded past this leaves no room to push.
 MAX_OBJECTS = 40
 MAX_ZONES = 20

@@ -9,6 +9,7 @@ Gymnasium's registry, but an object, so a test can register a family of its own.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -109,17 +110,26 @@ class TaskFamily:
 
 
 class FamilyRegistry:
-    """Task families by name, in registration order."""
+    """Task families by name, in registration order.
 
-    def __init__(self, families: tuple[TaskFamily, ...] = ()) -> None:
-        self._families: dict[str, TaskFamily] = {}
+    A family may be registered by its entry point (``"module:ATTR"``, Gymnasium's way): the
+    module is imported only when the family is first asked for, so checking a name (``lfdc
+    validate``) imports no simulator.
+    """
+
+    def __init__(
+        self, families: tuple[TaskFamily, ...] = (), entry_points: dict[str, str] | None = None
+    ) -> None:
+        self._families: dict[str, TaskFamily | str] = {}
+        for name, entry_point in (entry_points or {}).items():
+            self._families[name] = entry_point
         for family in families:
             self.register(family)
 
     def register(self, family: TaskFamily) -> None:
         if family.name in self._families:
             raise ValueError(f"task family '{family.name}' is already registered")
-        taken = {f.seed_index: f.name for f in self._families.values()}
+        taken = {f.seed_index: f.name for f in self}
         if family.seed_index in taken:
             raise ValueError(
                 f"task family '{family.name}': seed_index {family.seed_index} is "
@@ -132,12 +142,17 @@ class FamilyRegistry:
 
     def get(self, name: str) -> TaskFamily:
         try:
-            return self._families[name]
+            family = self._families[name]
         except KeyError:
             raise UnknownFamilyError(
                 f"unknown task family '{name}'{did_you_mean(name, self.names())}; "
                 f"one of {', '.join(self.names())}"
             ) from None
+        if isinstance(family, str):  # an entry point: load it now
+            module, _, attr = family.partition(":")
+            family = getattr(importlib.import_module(module), attr)
+            self._families[name] = family
+        return family
 
     def names(self) -> tuple[str, ...]:
         return tuple(self._families)
@@ -146,7 +161,7 @@ class FamilyRegistry:
         return name in self._families
 
     def __iter__(self) -> Iterator[TaskFamily]:
-        return iter(self._families.values())
+        return iter([self.get(name) for name in self.names()])
 
     def __len__(self) -> int:
         return len(self._families)
