@@ -125,7 +125,9 @@ def run(
     else:
         scene = evaluation_scene(task_family(task).name, seed, robots, variants=variants)
     console = Console(stderr=True)
-    recorder = _Recorder(scene, record) if record is not None else None
+    from lfdc.runtime.recording import RunRecorder
+
+    recorder = RunRecorder(scene, record) if record is not None else None
     try:
         with Live(console=console, transient=True) if not quiet else nullcontext() as live:
 
@@ -234,74 +236,6 @@ def eval_(
     if json_out is not None:
         report.save(json_out)
         typer.echo(f"wrote {json_out}")
-
-
-class _Recorder:
-    """Writes the camera's view of a run to an mp4 (temporary file, renamed at the end)."""
-
-    def __init__(self, scene: object, out: Path) -> None:
-        import os
-        import tempfile
-
-        import cv2
-
-        from lfdc.errors import LfdcError, VideoError
-        from lfdc.files import cannot_write
-        from lfdc.sim.camera import OverheadCamera
-
-        if out.suffix.lower() != ".mp4":
-            raise LfdcError(f"{out}: the video must be an .mp4 file")
-        self.out = out
-        cam_spec, table = scene.camera, scene.table  # type: ignore[attr-defined]
-        self.camera = OverheadCamera(cam_spec, table)
-        try:
-            out.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp.mp4", dir=out.parent)
-        except OSError as exc:
-            raise cannot_write(out, exc) from None
-        os.close(fd)
-        self.tmp = Path(tmp)
-        size = (cam_spec.width_px, cam_spec.height_px)
-        fourcc = cv2.VideoWriter_fourcc(*"mp4v")  # type: ignore[attr-defined]
-        self.writer = cv2.VideoWriter(tmp, fourcc, cam_spec.fps, size)
-        if not self.writer.isOpened():
-            self.tmp.unlink(missing_ok=True)
-            raise VideoError(f"{out}: cannot open an mp4v video writer")
-        self.every = max(1, round(60.0 / cam_spec.fps))
-        self.steps = 0
-        self.sensed: object = None  # what the executor acted on, drawn over each frame
-        self.robot_ids: list[int] = [r.id for r in scene.robots]  # type: ignore[attr-defined]
-
-    def note(self, executor: object) -> None:
-        self.sensed = executor.sensor.last_sensed  # type: ignore[attr-defined]
-
-    def on_step(self, world: object) -> None:
-        from lfdc.runtime.camera_sensing import draw_sensed
-
-        if self.steps % self.every == 0:
-            frame = self.camera.render(world.state())  # type: ignore[attr-defined]
-            if self.sensed is not None:
-                h = self.camera.homography_table_to_pixel
-                frame = draw_sensed(frame, self.sensed, self.robot_ids, h)  # type: ignore[arg-type]
-            self.writer.write(frame)
-        self.steps += 1
-
-    def close(self) -> None:
-        import os
-
-        from lfdc.files import cannot_write
-
-        self.writer.release()
-        try:
-            os.chmod(self.tmp, 0o644)
-            os.replace(self.tmp, self.out)
-        except OSError as exc:
-            self.tmp.unlink(missing_ok=True)
-            raise cannot_write(self.out, exc) from None
-
-    def abort(self) -> None:
-        self.writer.release()
-        self.tmp.unlink(missing_ok=True)
 
 
 def register(app: typer.Typer) -> None:

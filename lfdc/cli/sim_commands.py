@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from lfdc.cli.options import MAX_VIEW_SECONDS, bounded_float, check_outputs, seed_option
-from lfdc.errors import LfdcError, VideoError
-from lfdc.files import cannot_write
+from lfdc.errors import LfdcError
 from lfdc.robot import MAX_ROBOTS
 
 sim_app = typer.Typer(help="Scenes and the simulator.", no_args_is_help=True)
@@ -59,11 +56,11 @@ def view(
     seed: Annotated[int, seed_option("Teleoperator seed for --demo (any integer).")] = 0,
 ) -> None:
     """Render a scene (idle, demonstrated, or replayed from a run's poses) to an mp4."""
-    import cv2
     import numpy as np
 
     from lfdc.sim.camera import OverheadCamera
     from lfdc.sim.scene import load_scene
+    from lfdc.sim.video import AtomicVideo
     from lfdc.sim.world import World, WorldState
 
     check_outputs([scene_file, truth], [out])
@@ -71,18 +68,8 @@ def view(
         raise LfdcError(f"{out}: the video must be an .mp4 file")
     scene = load_scene(scene_file)
     cam = OverheadCamera(scene.camera, scene.table)
+    writer = AtomicVideo(out, (scene.camera.width_px, scene.camera.height_px), scene.camera.fps)
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp.mp4", dir=out.parent)
-    except OSError as exc:
-        raise cannot_write(out, exc) from None
-    os.close(fd)
-    size = (scene.camera.width_px, scene.camera.height_px)
-    writer = cv2.VideoWriter(tmp, cv2.VideoWriter.fourcc(*"mp4v"), scene.camera.fps, size)
-    frames = 0
-    try:
-        if not writer.isOpened():
-            raise VideoError(f"{out}: cannot open an mp4v video writer")
         if truth is not None:
             from lfdc.sim.groundtruth import DemoGroundTruth
 
@@ -101,14 +88,11 @@ def view(
                     base.objects, op, vis, base.zones,
                 )  # fmt: skip
                 writer.write(cam.render(state))
-                frames += 1
         elif demo:
             from lfdc.sim.demonstrators.record import run_demo
 
             def write(state: WorldState) -> None:
-                nonlocal frames
                 writer.write(cam.render(state))
-                frames += 1
 
             run_demo(scene, seed, write)
         else:
@@ -117,18 +101,11 @@ def view(
             for _ in range(max(1, round(seconds * scene.camera.fps))):
                 writer.write(cam.render(world.state()))
                 world.step(per_frame)
-                frames += 1
-        writer.release()
-        try:
-            os.chmod(tmp, 0o644)
-            os.replace(tmp, out)
-        except OSError as exc:
-            raise cannot_write(out, exc) from None
+        writer.commit()
     except BaseException:
-        writer.release()
-        Path(tmp).unlink(missing_ok=True)
+        writer.abort()
         raise
-    typer.echo(f"wrote {out} ({frames} frames)")
+    typer.echo(f"wrote {out} ({writer.frames} frames)")
 
 
 def register(app: typer.Typer) -> None:
