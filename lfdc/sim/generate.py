@@ -9,8 +9,25 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    import numpy as np
+
     from lfdc.sim.families.registry import FamilyRegistry
     from lfdc.sim.scene import Scene
+
+# Training scenes (every learner's and the baseline's) draw seeds from [TRAIN_SEED_BASE,
+# TRAIN_SEED_BASE + TRAIN_SEED_SPAN); evaluations and benchmarks use seeds below it, so no
+# evaluated scene was ever trained on.
+TRAIN_SEED_BASE = 1_000_000
+TRAIN_SEED_SPAN = 1_000_000
+
+
+def training_scene_seed(rng: np.random.Generator, options: Mapping[str, object] | None) -> int:
+    """An env's next scene seed: ``options["scene_seed"]`` if given, else a training seed."""
+    if options and "scene_seed" in options:
+        return int(options["scene_seed"])  # type: ignore[call-overload]
+    return TRAIN_SEED_BASE + int(rng.integers(TRAIN_SEED_SPAN))
 
 
 def generate_scene(

@@ -28,7 +28,7 @@ import numpy as np
 from lfdc.errors import LfdcError
 from lfdc.runtime.baseline.rewards import RewardTerms, RewardWeights, line_reward, ring_reward
 from lfdc.sim.families import FAMILIES, intruder_attack, leader_follower
-from lfdc.sim.generate import generate_scene
+from lfdc.sim.generate import TRAIN_SEED_BASE, TRAIN_SEED_SPAN, generate_scene, training_scene_seed
 from lfdc.sim.scene import Scene
 from lfdc.sim.success import Rollout, Verdict, path_slots
 from lfdc.sim.world import World
@@ -46,10 +46,6 @@ CONTROL_DT_S = SUBSTEPS / 60.0
 INTRUDER_EPISODE_S = 30.0
 # After the leader stops: time for the line to settle plus the success check's 3 s hold.
 FOLLOWER_SETTLE_S = 5.0
-# Training scenes draw seeds from [TRAIN_SEED_BASE, TRAIN_SEED_BASE + TRAIN_SEED_SPAN);
-# evaluation uses small seeds (seed + i), so no evaluated scene was ever trained on.
-TRAIN_SEED_BASE = 1_000_000
-TRAIN_SEED_SPAN = 1_000_000
 ROBOT_FEATURES = 6
 TARGET_FEATURES = 8
 # Scale of a slot's table coordinate, as the target's position.
@@ -145,10 +141,7 @@ class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        if options and "scene_seed" in options:
-            scene_seed = int(options["scene_seed"])
-        else:
-            scene_seed = TRAIN_SEED_BASE + int(self.np_random.integers(TRAIN_SEED_SPAN))
+        scene_seed = training_scene_seed(self.np_random, options)
         scene = generate_scene(self.family, scene_seed, self.robots)
         self.scene = scene
         self.world = World(scene)

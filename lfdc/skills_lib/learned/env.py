@@ -24,6 +24,7 @@ import numpy as np
 
 from lfdc.errors import LfdcError
 from lfdc.sim.families import FAMILIES
+from lfdc.sim.generate import TRAIN_SEED_BASE, TRAIN_SEED_SPAN, training_scene_seed
 from lfdc.sim.success import Rollout, Verdict
 from lfdc.sim.world import World, WorldState
 from lfdc.skills_lib.learned.episode import FAMILY_OF_MODE, EpisodeStart, contact_start
@@ -45,10 +46,6 @@ from lfdc.skills_lib.learned.spec import ContactSpec, RewardMode
 SUBSTEPS = 6  # 60 Hz physics / 10 Hz control
 CONTROL_DT_S = SUBSTEPS / 60.0
 HOLD_S = 0.5  # the goal must hold this long to end an episode
-# Training scenes draw seeds from [TRAIN_SEED_BASE, TRAIN_SEED_BASE + TRAIN_SEED_SPAN);
-# evaluations and benchmarks use seeds below it, so no evaluated scene was trained on.
-TRAIN_SEED_BASE = 1_000_000
-TRAIN_SEED_SPAN = 1_000_000
 # Observations are of order one; a robot 2 m from the box (off an 0.8 m table) is not.
 OBSERVATION_BOUND = 20.0
 DEFAULT_RESIDUAL_SCALE = 0.2  # of the top wheel speed: 0.5 let SAC undo the prior (bench, commits)
@@ -111,10 +108,7 @@ class ContactEnv(gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        if options and "scene_seed" in options:
-            scene_seed = int(options["scene_seed"])
-        else:
-            scene_seed = TRAIN_SEED_BASE + int(self.np_random.integers(TRAIN_SEED_SPAN))
+        scene_seed = training_scene_seed(self.np_random, options)
         episode = contact_start(
             self.contact.mode,
             scene_seed,
