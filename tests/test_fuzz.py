@@ -2,8 +2,9 @@
 every command that reads them, each judged by :func:`tests.fuzz.judge.run_case` (no
 traceback, the right exit, inputs untouched, nothing left behind, within 5 s).
 
-``bench/bench_fuzz.py`` runs the same makers over thousands of cases. Skill folders are not
-fuzzed yet: their store is being written.
+``bench/bench_fuzz.py`` runs the same makers over thousands of cases. Skill folders: a real
+learned skill damaged every way (:mod:`tests.fuzz.skill_cases`) through ``lfdc skills``
+and ``run``/``eval``/``compile --skills``, and hostile archives through ``skills import``.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from lfdc.cli.options import fold_seed
-from tests.fuzz import other_cases, task_cases
+from tests.fuzz import other_cases, skill_cases, task_cases
 from tests.fuzz.judge import Case, run_case
 
 FEW = settings(
@@ -159,3 +160,63 @@ def test_any_integer_is_a_seed_and_folds_the_same_way(seed: int, world: dict[str
                                 f"--seed={seed}"], "ok")  # fmt: skip
     _check([case])
     assert load_scene(out).seed == fold_seed(seed)
+
+
+@pytest.fixture(scope="module")
+def skill_store(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A store holding a real learned skill (``transport@1``), never changed by a case."""
+    return skill_cases.make_base_store(tmp_path_factory.mktemp("skills"))
+
+
+@pytest.mark.parametrize("name", sorted(skill_cases.FOLDER_BREAKS))
+@settings(max_examples=2, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+@given(rng=RANDOMS)
+def test_a_damaged_skill_folder_is_refused_by_every_command_reading_the_store(
+    name: str, rng: random.Random, world: dict[str, Path], skill_store: Path
+) -> None:
+    folder = _fresh(world, "skill")
+    _check(skill_cases.folder_case(rng, folder, skill_store, world["video"], name))
+
+
+@pytest.mark.parametrize("name", skill_cases.ARCHIVE_BREAKS)
+@settings(max_examples=2, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+@given(rng=RANDOMS)
+def test_a_hostile_skill_archive_is_refused_and_the_store_kept(
+    name: str, rng: random.Random, world: dict[str, Path], skill_store: Path
+) -> None:
+    _check(skill_cases.archive_case(rng, _fresh(world, "archive"), skill_store, name))
+
+
+def test_the_base_skill_store_is_sound(world: dict[str, Path], skill_store: Path) -> None:
+    """The cases above are refused for their damage: the undamaged store is accepted."""
+    from lfdc.skills_lib.store import SkillStore
+
+    SkillStore(skill_store).check()
+    folder = _fresh(world, "intact")
+    s, tar, other = str(skill_store), folder / "t.tar.gz", folder / "other"
+    _check([
+        Case("skill:intact", ["skills", "list", "--skills", s], "ok", [skill_store]),
+        Case("skill:intact", ["skills", "show", "transport@1", "--skills", s], "ok", [skill_store]),
+        Case("skill:intact", ["skills", "export", "transport", "-o", str(tar), "--skills", s],
+             "ok", [skill_store]),
+        Case("skill:intact", ["skills", "import", str(tar), "--skills", str(other)], "ok",
+             [skill_store, tar]),
+    ])  # fmt: skip
+    assert SkillStore(other).get("transport@1").manifest.files == (
+        SkillStore(skill_store).get("transport@1").manifest.files
+    )
+
+
+def test_an_export_into_the_store_it_reads_is_refused(
+    world: dict[str, Path], skill_store: Path
+) -> None:
+    s = str(skill_store)
+    inside = [skill_store / "transport@1" / "policy.pth", skill_store / "x.tar.gz",
+              skill_store / "transport@1" / "new" / "x.tar.gz"]  # fmt: skip
+    _check([
+        Case("output:inside_store", ["skills", "export", "transport", "-o", str(out), "--skills", s],
+             "refused", [skill_store], [out])
+        for out in inside
+    ])  # fmt: skip

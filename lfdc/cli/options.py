@@ -71,16 +71,26 @@ def bounded_float(lo: float, hi: float) -> Callable[[typer.CallbackParam, float]
 
 
 def check_outputs(
-    inputs: Sequence[Path | None], outputs: Sequence[Path | None], *, folders: bool = False
+    inputs: Sequence[Path | None],
+    outputs: Sequence[Path | None],
+    *,
+    folders: bool = False,
+    within: Sequence[Path] = (),
 ) -> None:
     """Refuse, before any work, outputs that would destroy an input or cannot be written.
 
     ``folders``: the outputs are folders to write into (``demo record --count``), so an
-    existing folder is fine there.
+    existing folder is fine there. ``within``: folders the command reads whole (a skill
+    store); no output may land inside one.
     """
     ins = [p for p in inputs if p is not None]
     outs = [p for p in outputs if p is not None]
     for i, out in enumerate(outs):
+        for folder in within:
+            if _inside(out, folder):
+                raise OutputError(
+                    f"{out}: is inside {folder}, which this command reads; write it elsewhere"
+                )
         for other in ins + outs[:i]:
             if _same(out, other):
                 role = "an input" if other in ins else "another output"
@@ -99,6 +109,13 @@ def _same(a: Path, b: Path) -> bool:
         if a.exists() and b.exists():
             return os.path.samefile(a, b)
         return a.resolve() == b.resolve()
+    except OSError:
+        return False
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    try:
+        return path.resolve().is_relative_to(folder.resolve())
     except OSError:
         return False
 

@@ -117,10 +117,26 @@ def list_skills(skills: SkillsDir = None, as_json: AsJson = False) -> None:
             "damaged": [{"ref": ref, "problem": why} for ref, why in damaged.items()],
         }
         typer.echo(json.dumps(out, indent=2))
-        return
-    from rich.console import Console
+    else:
+        from rich.console import Console
 
-    Console().print(_list_table(store, records, damaged))
+        Console().print(_list_table(store, records, damaged))
+    _refuse_damaged(store, damaged, records)
+
+
+def _refuse_damaged(
+    store: SkillStore, damaged: dict[str, str], records: list[dict[str, Any]]
+) -> None:
+    """After the listing, a store holding damaged skills is an error (exit 1), as in `lfdc run`."""
+    from lfdc.skills_lib.manifest import SkillIntegrityError
+
+    bad = damaged | {r["ref"]: r["problems"][0] for r in records if r["problems"]}
+    if bad:
+        ref = sorted(bad)[0]
+        raise SkillIntegrityError(
+            f"{store.root}: {len(bad)} damaged skill(s); {ref}: {bad[ref]} "
+            f"(fix or delete {store.root / ref})"
+        )
 
 
 def _show_tables(skill: StoredSkill) -> list[Table]:
@@ -210,8 +226,14 @@ def export(
     out: Annotated[Path, typer.Option("-o", "--out", help="Archive to write (.tar.gz).")],
     skills: SkillsDir = None,
 ) -> None:
-    """Write a checked skill to a reproducible .tar.gz for `lfdc skills import` elsewhere."""
+    """Write a checked skill to a reproducible .tar.gz for `lfdc skills import` elsewhere.
+
+    The archive may not be written inside the store; missing folders above it are created.
+    """
+    from lfdc.cli.options import check_outputs
+
     store = _store(skills)
+    check_outputs([], [out], within=[store.root])
     skill = store.get(ref)
     store.export(skill.ref, out)
     typer.echo(f"wrote {out} ({skill.ref}, {len(skill.manifest.files)} files)")

@@ -225,6 +225,8 @@ def load(
         blob = (path / MODEL_FILE).read_bytes()
     except (OSError, ValueError) as exc:
         raise ClassifierError(f"{path}: cannot read classifier: {exc}") from None
+    if not isinstance(manifest, dict):
+        raise ClassifierError(f"{path / MANIFEST_FILE}: not a JSON object")
     if hashlib.sha256(blob).hexdigest() != manifest.get("sha256"):
         raise ClassifierError(f"{path}: {MODEL_FILE} does not match the hash in its manifest")
     if manifest.get("features") != list(FEATURES) or "transitions" not in manifest:

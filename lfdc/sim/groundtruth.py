@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from lfdc.dsl.vocab import StrictModel
 from lfdc.errors import LfdcError
@@ -97,6 +97,19 @@ class DemoGroundTruth(StrictModel):
     skills: list[SkillInterval] = Field(default_factory=list)
     success: bool = False
 
+    @model_validator(mode="after")
+    def _one_pose_per_frame(self) -> DemoGroundTruth:
+        if self.frame_count < 0 or self.fps <= 0:
+            raise ValueError(f"frame_count {self.frame_count} and fps {self.fps} must be positive")
+        tracks: list[RobotTrack | ObjectTrack] = [*self.robots, *self.objects]
+        for track in tracks:
+            series = [track.x, track.y, track.theta]
+            if isinstance(track, ObjectTrack):
+                series.append(track.visible)  # type: ignore[arg-type]
+            if any(len(s) != self.frame_count for s in series):
+                raise ValueError(f"track of '{track.id}' does not have {self.frame_count} frames")
+        return self
+
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write atomically as compact JSON."""
         atomic_write_text(path, json.dumps(self.model_dump(mode="json"), separators=(",", ":")))
@@ -104,11 +117,12 @@ class DemoGroundTruth(StrictModel):
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> DemoGroundTruth:
-        """Read a truth file written by :meth:`save`."""
-        try:
-            return cls.model_validate_json(Path(path).read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise LfdcError(f"{path}: cannot read ground truth: {exc}") from None
+        """Read a truth file written by :meth:`save`; a bad one is one located line."""
+        from lfdc.jsonfile import load_json_model
+
+        return load_json_model(
+            cls, path, lambda message: LfdcError(f"{message} (a ground-truth file)")
+        )
 
     def robot_poses(self, frame: int) -> dict[int, np.ndarray]:
         """Robot id -> (x, y, theta) at ``frame``."""

@@ -16,6 +16,10 @@ from lfdc.files import atomic_write_bytes
 from lfdc.skills_lib.manifest import MANIFEST_FILE, SkillStoreError, relative_path_problem
 
 FILE_MODE = 0o644  # members are written with fixed metadata: the same skill, the same bytes
+# Most bytes an archive may hold, packed or unpacked: a stored SAC policy is well under 10 MB.
+MAX_ARCHIVE_BYTES = 2**30
+# Most members: a learned skill is a few files.
+MAX_ARCHIVE_MEMBERS = 10_000
 
 
 class UnsafeArchiveError(SkillStoreError):
@@ -72,17 +76,46 @@ def _skill_folder(members: list[tarfile.TarInfo], tar: Path) -> str:
     return top
 
 
+def _bounded_members(archive: tarfile.TarFile, tar: Path) -> list[tarfile.TarInfo]:
+    """The members, read one header at a time: a gzip bomb is refused at its first big header."""
+    members: list[tarfile.TarInfo] = []
+    total = 0
+    for member in archive:
+        members.append(member)
+        total += member.size
+        if total > MAX_ARCHIVE_BYTES:
+            raise SkillStoreError(
+                f"{tar}: member '{member.name}': the archive unpacks to more than "
+                f"{MAX_ARCHIVE_BYTES // 2**20} MiB, the most a skill may hold; refused"
+            )
+        if len(members) > MAX_ARCHIVE_MEMBERS:
+            raise SkillStoreError(
+                f"{tar}: more than {MAX_ARCHIVE_MEMBERS} members, the most a skill may hold; refused"
+            )
+    return members
+
+
 def extract_archive(tar: Path, into: Path) -> Path:
     """Extract a skill archive into ``into`` and return the skill folder there."""
+    if tar.is_file() and tar.stat().st_size > MAX_ARCHIVE_BYTES:
+        raise SkillStoreError(
+            f"{tar}: larger than {MAX_ARCHIVE_BYTES // 2**20} MiB, the most a skill may hold"
+        )
+    if tar.exists() and not tar.is_file():
+        raise SkillStoreError(f"{tar}: not a readable skill archive (.tar.gz): not a plain file")
     try:
         with tarfile.open(tar, mode="r:*") as archive:
-            members = archive.getmembers()
+            members = _bounded_members(archive, tar)
             top = _skill_folder(members, tar)
             archive.extractall(into, members=members, filter="data")
     except FileNotFoundError:
         raise SkillStoreError(f"{tar}: no such file") from None
     except tarfile.FilterError as exc:
         raise UnsafeArchiveError(f"{tar}: {exc}; refused") from None
+    except tarfile.ReadError:  # its message lists every compression tried, one per line
+        raise SkillStoreError(
+            f"{tar}: not a readable skill archive (.tar.gz): not a tar file, plain or compressed"
+        ) from None
     except (tarfile.TarError, EOFError, OSError, gzip.BadGzipFile) as exc:
         raise SkillStoreError(f"{tar}: not a readable skill archive (.tar.gz): {exc}") from None
     folder = into / top

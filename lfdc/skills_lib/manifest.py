@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import platform
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -16,9 +17,11 @@ from importlib import metadata
 from pathlib import Path, PurePosixPath
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from lfdc.errors import LfdcError
+from lfdc.jsonfile import load_json_model
+from lfdc.robot import MAX_ROBOTS
 
 MANIFEST_FILE = "manifest.json"
 # Skill names follow the registry's ids (``name@version``).
@@ -38,6 +41,12 @@ RECORDED_LIBRARIES = (
     "pymunk",
 )
 HASH_CHUNK_BYTES = 1 << 20  # read files a MiB at a time: policies may be large
+# Highest version a store keeps: far more than any skill is relearned, and a ref stays short.
+MAX_VERSION = 1_000_000
+# Largest dimension of a policy's observation or action space: far past any lfdc env.
+MAX_SPACE_DIM = 100_000
+# Integers in metrics and details stay within what every JSON reader holds exactly (int64).
+MAX_JSON_INT = 2**63 - 1
 
 
 class SkillStoreError(LfdcError):
@@ -54,12 +63,18 @@ class SkillSignature(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     goal_types: list[str] = Field(default_factory=list)
-    robots_min: int = Field(default=1, ge=1)
-    robots_max: int | None = Field(default=None, ge=1)
+    robots_min: int = Field(default=1, ge=1, le=MAX_ROBOTS)
+    robots_max: int | None = Field(default=None, ge=1, le=MAX_ROBOTS)
     # Kinds of entity (object, zone, role, frame, table) the goal may name; None: any.
     entity_kinds: list[str] | None = None
     roles: list[str] = Field(default_factory=list)
     per_robot: bool = False
+
+    @model_validator(mode="after")
+    def _robot_range(self) -> SkillSignature:
+        if self.robots_max is not None and self.robots_max < self.robots_min:
+            raise ValueError(f"robots_max {self.robots_max} is below robots_min {self.robots_min}")
+        return self
 
 
 class SpaceSpec(BaseModel):
@@ -67,11 +82,26 @@ class SpaceSpec(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    shape: list[int]
+    shape: list[int] = Field(max_length=8)
     dtype: str = "float32"
     low: float | list[float] | None = None
     high: float | list[float] | None = None
     description: str = ""
+
+    @field_validator("shape")
+    @classmethod
+    def _positive_dims(cls, shape: list[int]) -> list[int]:
+        if any(not 1 <= dim <= MAX_SPACE_DIM for dim in shape):
+            raise ValueError(f"shape {shape}: each dimension must be in [1, {MAX_SPACE_DIM}]")
+        return shape
+
+    @field_validator("low", "high")
+    @classmethod
+    def _finite_bounds(cls, bound: float | list[float] | None) -> float | list[float] | None:
+        values = bound if isinstance(bound, list) else [] if bound is None else [bound]
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError("space bounds must be finite numbers")
+        return bound
 
 
 class DemoRecord(BaseModel):
@@ -90,7 +120,7 @@ class SkillManifest(BaseModel):
 
     format: int = Field(default=MANIFEST_FORMAT, ge=1, le=MANIFEST_FORMAT)
     name: str = Field(pattern=NAME_PATTERN)
-    version: int | None = Field(default=None, ge=1)
+    version: int | None = Field(default=None, ge=1, le=MAX_VERSION)
     kind: Literal["pd", "learned", "classifier"]
     description: str = ""
     signature: SkillSignature = Field(default_factory=SkillSignature)
@@ -117,12 +147,44 @@ class SkillManifest(BaseModel):
                 raise ValueError(f"file '{rel}': '{digest}' is not a sha256 hex digest")
         return dict(sorted(files.items()))
 
+    @field_validator("metrics", "details")
+    @classmethod
+    def _plain_json(cls, value: dict[str, Any]) -> dict[str, Any]:
+        problem = json_value_problem(value)
+        if problem:
+            raise ValueError(problem)
+        return value
+
     @property
     def ref(self) -> str:
         return f"{self.name}@{self.version}"
 
     def to_json(self) -> str:
         return json.dumps(self.model_dump(mode="json"), indent=2, sort_keys=True) + "\n"
+
+
+def json_value_problem(value: object, where: str = "") -> str | None:
+    """Why ``value`` is not plain JSON every reader takes (None: it is): no NaN or infinity,
+    integers within int64. A metric of NaN would print as 'nan' and break ``--json``."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return None
+    if isinstance(value, float):
+        return (
+            None if math.isfinite(value) else f"{where or 'value'}: {value} is not a finite number"
+        )
+    if isinstance(value, int):
+        return None if abs(value) <= MAX_JSON_INT else f"{where or 'value'}: integer out of range"
+    if isinstance(value, dict):
+        items: list[tuple[object, object]] = list(value.items())
+    elif isinstance(value, list | tuple):
+        items = list(enumerate(value))
+    else:
+        return f"{where or 'value'}: {type(value).__name__} is not a JSON value"
+    for key, item in items:
+        problem = json_value_problem(item, f"{where}.{key}" if where else str(key))
+        if problem:
+            return problem
+    return None
 
 
 def _is_sha256(text: str) -> bool:
@@ -179,22 +241,13 @@ def utc_now() -> str:
 def read_manifest(folder: Path) -> SkillManifest:
     """Parse ``folder/manifest.json``, with one message naming the file on any problem."""
     path = folder / MANIFEST_FILE
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
+    if not path.exists() and not path.is_symlink():
+        raise SkillIntegrityError(f"{path}: missing (a half-copied or damaged skill folder)")
+    if path.is_symlink():
         raise SkillIntegrityError(
-            f"{path}: missing (a half-copied or damaged skill folder)"
-        ) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SkillIntegrityError(f"{path}: cannot read: {exc}") from None
-    try:
-        return SkillManifest.model_validate_json(text)
-    except ValidationError as exc:
-        first = exc.errors()[0]
-        where = ".".join(str(p) for p in first["loc"]) or "manifest"
-        raise SkillIntegrityError(
-            f"{path}: {where}: {first['msg']} ({exc.error_count()} problem(s))"
-        ) from None
+            f"{path}: a link, not a plain file (a skill holds only plain files)"
+        )
+    return load_json_model(SkillManifest, path, SkillIntegrityError)
 
 
 def file_problems(folder: Path, files: dict[str, str], *, shown_as: str | None = None) -> list[str]:
@@ -209,7 +262,11 @@ def file_problems(folder: Path, files: dict[str, str], *, shown_as: str | None =
         if path.is_symlink() or not path.is_file():
             problems.append(f"{prefix}/{rel}: missing file (the manifest lists it)")
             continue
-        actual = sha256_file(path)
+        try:
+            actual = sha256_file(path)
+        except OSError as exc:
+            problems.append(f"{prefix}/{rel}: cannot read: {exc.strerror or exc}")
+            continue
         if actual != expected:
             size = path.stat().st_size
             problems.append(

@@ -211,7 +211,28 @@ class SkillStore:
                 problems[ref] = f"{path}: shadowed by the skill of that name shipped with lfdc"
             else:
                 problems[ref] = f"{path / MANIFEST_FILE}: names skill '{manifest.ref}', not '{ref}'"
+        for path in sorted(self.root.iterdir()) if self.root.is_dir() else []:
+            if SKILL_FOLDER.match(path.name) and (path.is_symlink() or not path.is_dir()):
+                problems[path.name] = f"{path}: a link or a file, not a skill folder"
         return problems
+
+    def check(self) -> None:
+        """Refuse a store holding any damaged skill, naming the first problem.
+
+        Commands that read the whole store (``run``, ``eval``, ``compile``) must not skip a
+        damaged version quietly: a bare name would then mean an older one.
+        """
+        found = dict(self.damaged())
+        for skill in self.list():
+            files = [] if skill.read_only else self.problems(skill)
+            if files:
+                found[skill.ref] = f"skill '{skill.ref}' refused: {files[0]}"
+        if found:
+            ref = min(found, key=_sort_key)
+            more = f" (and {len(found) - 1} more damaged skill(s))" if len(found) > 1 else ""
+            raise SkillIntegrityError(
+                f"{found[ref]}{more}; a damaged skill is never used: fix or delete {self.root / ref}"
+            )
 
     def problems(self, skill: StoredSkill) -> builtins.list[str]:
         """Every file of ``skill`` that differs from its manifest (empty: intact)."""
@@ -398,14 +419,18 @@ class _Staging:
         shutil.rmtree(self.path, ignore_errors=True)
 
 
-def registry_with_store(store: SkillStore, base: SkillRegistry | None = None) -> SkillRegistry:
+def registry_with_store(
+    store: SkillStore, base: SkillRegistry | None = None, *, check: bool = True
+) -> SkillRegistry:
     """The apriori skills (or ``base``'s) plus every learned skill in ``store``.
 
-    Manifests are read, files are not hashed: the learned skill verifies its folder when it
-    loads (:func:`lfdc.skills_lib.manifest.verify_skill_folder`).
+    ``check``: refuse a store holding a damaged skill first (:meth:`SkillStore.check`, every
+    file hashed), before any work; the learned skill verifies its folder again when it loads.
     """
     from lfdc.skills_lib.registry import APRIORI_SKILLS, SkillRegistry, learned_spec
 
+    if check:
+        store.check()
     registry = SkillRegistry(base if base is not None else APRIORI_SKILLS)
     for skill in store.list():
         if skill.manifest.kind == "learned" and skill.ref not in registry:

@@ -22,7 +22,7 @@ from typing import Literal
 from typer.testing import CliRunner
 
 from lfdc.cli import app
-from lfdc.errors import LfdcError
+from lfdc.errors import FileFormatError, LfdcError
 
 # As `lfdc` itself does (lfdc.cli.main): OpenCV and FFmpeg keep their warnings to themselves.
 os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
@@ -53,7 +53,7 @@ class Case:
     @property
     def command(self) -> str:
         words = [a for a in self.argv[:2] if not a.startswith("-")]
-        return " ".join(words[:2]) if words[:1] in (["sim"], ["demo"]) else words[0]
+        return " ".join(words[:2]) if words[:1] in (["sim"], ["demo"], ["skills"]) else words[0]
 
 
 @dataclass
@@ -70,6 +70,8 @@ class Outcome:
     outputs_left: list[str] = field(default_factory=list)
     wrong_exit: bool = False
     accepted_invalid: bool = False
+    # An error's message is one line (a file format error: one located line per problem).
+    multi_line_message: bool = False
 
     @property
     def ok(self) -> bool:
@@ -80,6 +82,7 @@ class Outcome:
             or self.outputs_left
             or self.wrong_exit
             or self.accepted_invalid
+            or self.multi_line_message
         )
 
     def describe(self) -> str:
@@ -92,6 +95,7 @@ class Outcome:
                 "outputs_left",
                 "wrong_exit",
                 "accepted_invalid",
+                "multi_line_message",
             )
             if getattr(self, name)
         ]
@@ -127,8 +131,28 @@ def _fingerprint(path: Path) -> str:
         except OSError:
             return "unreadable"
     if path.is_dir():
-        return "dir:" + ",".join(sorted(os.listdir(path)))
+        return _tree(path)
     return "absent"
+
+
+def _tree(folder: Path) -> str:
+    """Every name below ``folder`` with its kind and contents (links are not followed, FIFOs
+    and devices not opened): a skill store a command must leave as it was."""
+    digest = hashlib.sha256()
+    for root, dirs, files in os.walk(folder, followlinks=False):
+        dirs.sort()
+        for name in sorted(dirs + files):
+            path = Path(root) / name
+            if path.is_symlink():
+                entry = "link:" + os.readlink(path)
+            elif path.is_dir():
+                entry = "dir"
+            elif path.is_file():
+                entry = hashlib.sha256(path.read_bytes()).hexdigest()
+            else:
+                entry = "special"
+            digest.update(f"{path.relative_to(folder)}\0{entry}\n".encode())
+    return "tree:" + digest.hexdigest()
 
 
 def _folder_of(path: Path) -> Path:
@@ -147,7 +171,7 @@ def run_case(case: Case, limit_s: float = TEST_LIMIT_S) -> Outcome:
     listing_before = {f: set(os.listdir(f)) for f in folders}
     runner = CliRunner()
     start = time.perf_counter()
-    hung, tb = False, None
+    hung, tb, multi_line = False, None, False
     try:
         with _time_limit(limit_s):
             result = runner.invoke(app, case.argv, catch_exceptions=True)
@@ -157,10 +181,14 @@ def run_case(case: Case, limit_s: float = TEST_LIMIT_S) -> Outcome:
             hung = True
         elif exc is not None and not isinstance(exc, SystemExit | LfdcError):
             tb = "".join(traceback.format_exception(exc))
+        elif isinstance(exc, LfdcError):
+            output += f"\nerror: {exc}"
+            multi_line = not isinstance(exc, FileFormatError) and "\n" in str(exc).strip()
     except _Hang:
         exit_code, output, hung = -1, "", True
     seconds = time.perf_counter() - start
     out = Outcome(case, exit_code, seconds, output, tb, hung or seconds > limit_s)
+    out.multi_line_message = multi_line
     out.inputs_changed = [str(p) for p, fp in inputs_before.items() if _fingerprint(p) != fp]
     if exit_code != 0:
         for p, fp in outputs_before.items():

@@ -82,18 +82,23 @@ def median_homography(fits: list[np.ndarray]) -> np.ndarray:
 
 def load_calibration(path: str | Path) -> np.ndarray:
     """A 3x3 pixel -> table homography from a JSON or YAML file with key ``homography``."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise VisionError(f"{p}: cannot read calibration file: {exc}") from None
-    try:
-        if p.suffix.lower() == ".json":
-            data = json.loads(text)
-        else:
-            from ruamel.yaml import YAML
+    from lfdc.dsl.limits import read_text
+    from lfdc.dsl.yamlio import parse_yaml_text, to_plain
+    from lfdc.errors import FileFormatError
 
-            data = YAML(typ="safe").load(text)
+    p = Path(path)
+    try:  # the limits every file lfdc reads has: no FIFO, no billion laughs
+        text = read_text(p, FileFormatError)
+        data = (
+            json.loads(text)
+            if p.suffix.lower() == ".json"
+            else to_plain(parse_yaml_text(text, str(p), FileFormatError))
+        )
+    except FileFormatError as exc:
+        raise VisionError(f"{exc} (a calibration file)") from None
+    except ValueError as exc:
+        raise VisionError(f"{p}: calibration file is not JSON: {exc}") from None
+    try:
         h = np.asarray(data["homography"], dtype=np.float64)
     except Exception as exc:
         raise VisionError(f"{p}: calibration file needs a 3x3 'homography' list: {exc}") from None

@@ -243,12 +243,23 @@ def read_manifest(path: str | os.PathLike[str]) -> BaselineManifest:
             if MANIFEST_NAME not in archive.namelist():
                 raise LfdcError(f"{p}: not an lfdc baseline model (no {MANIFEST_NAME} inside)")
             raw = json.loads(archive.read(MANIFEST_NAME))
+            if "policy.pth" not in archive.namelist():
+                raise LfdcError(f"{p}: not an lfdc baseline model (no policy.pth inside)")
             digest = _policy_hash(archive)
     except (OSError, zipfile.BadZipFile) as exc:
-        raise LfdcError(f"{p}: cannot read the model archive: {exc}") from exc
+        raise LfdcError(f"{p}: cannot read the model archive: {exc}") from None
+    except ValueError as exc:  # json.JSONDecodeError, UnicodeDecodeError
+        raise LfdcError(f"{p}: {MANIFEST_NAME}: not JSON: {exc}") from None
+    if not isinstance(raw, dict):
+        raise LfdcError(f"{p}: {MANIFEST_NAME}: not a JSON object")
     if raw.get("format") != MANIFEST_FORMAT:
         raise LfdcError(f"{p}: unknown model format {raw.get('format')!r}, want {MANIFEST_FORMAT}")
-    manifest = BaselineManifest.from_json(raw)
+    try:
+        manifest = BaselineManifest.from_json(raw)
+    except KeyError as exc:
+        raise LfdcError(f"{p}: {MANIFEST_NAME}: field {exc} missing") from None
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise LfdcError(f"{p}: {MANIFEST_NAME}: a field has the wrong type: {exc}") from None
     if digest != manifest.policy_sha256:
         raise LfdcError(f"{p}: the weights do not match the manifest's hash (file corrupted?)")
     return manifest
