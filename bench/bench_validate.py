@@ -45,6 +45,11 @@ def sorting_task(n_segments: int, n_teams: int = 4) -> TaskGraph:
         obj, step = divmod(i, len(SKILLS))
         team = obj % n_teams
         keypoints.append(Keypoint(id=f"k{i}", frame=10 * i, time_s=i / 3.0, type="object_robot"))
+        if i == n_segments - 1:  # each segment ends at the next keypoint: none is empty
+            end = Keypoint(
+                id=f"k{i + 1}", frame=10 * (i + 1), time_s=(i + 1) / 3.0, type="boundary"
+            )
+            keypoints.append(end)
         skill, goal = SKILLS[step]
         segments.append(
             Segment(
@@ -53,7 +58,7 @@ def sorting_task(n_segments: int, n_teams: int = 4) -> TaskGraph:
                 label=skill.split("@")[0],
                 skill=skill,
                 start=f"k{i}",
-                end=f"k{i}",
+                end=f"k{i + 1}",
                 goal=goal(obj),
             )
         )

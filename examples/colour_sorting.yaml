@@ -31,6 +31,7 @@ keypoints:
   - {id: k_contact_4, frame: 1290, time_s: 43.000, type: object_robot, event: begin, participants: [pushers, item_4]}
   - {id: k_sorted_4, frame: 1530, time_s: 51.000, type: object_object, event: begin, participants: [item_4, zones]}
   - {id: k_released_4, frame: 1560, time_s: 52.000, type: object_robot, event: end, participants: [pushers, item_4]}
+  - {id: k_end, frame: 1590, time_s: 53.000, type: boundary, event: end}
 segments:
   # object 1: drive behind it, on the side away from its zone
   - id: s_approach_1
@@ -67,7 +68,7 @@ segments:
     label: retreat
     skill: retreat@1
     start: k_released_1
-    end: k_released_1
+    end: k_contact_2   # it ends when the next push begins
     goal: {type: clearance, reference: item_1, distance_m: 0.08}
   # object 2: drive behind it, on the side away from its zone
   - id: s_approach_2
@@ -104,7 +105,7 @@ segments:
     label: retreat
     skill: retreat@1
     start: k_released_2
-    end: k_released_2
+    end: k_contact_3   # it ends when the next push begins
     goal: {type: clearance, reference: item_2, distance_m: 0.08}
   # object 3: drive behind it, on the side away from its zone
   - id: s_approach_3
@@ -141,7 +142,7 @@ segments:
     label: retreat
     skill: retreat@1
     start: k_released_3
-    end: k_released_3
+    end: k_contact_4   # it ends when the next push begins
     goal: {type: clearance, reference: item_3, distance_m: 0.08}
   # object 4: drive behind it, on the side away from its zone
   - id: s_approach_4
@@ -178,7 +179,7 @@ segments:
     label: retreat
     skill: retreat@1
     start: k_released_4
-    end: k_released_4
+    end: k_end
     goal: {type: clearance, reference: item_4, distance_m: 0.08}
 edges:
   - {source: s_approach_1, target: s_contact_1}

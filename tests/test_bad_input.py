@@ -198,7 +198,7 @@ ABSURD = {
                                  "keypoints[1].features[0].robot",
                                  "robot 7 is no demo robot of any role (demo robots: 0, 1, 2)"),
     "segment_start_is_end": ({"segments.0.start": "k_start", "segments.0.end": "k_start"},
-                             "segments[0].end", "starts and ends at boundary keypoint 'k_start'"),
+                             "segments[0].end", "starts and ends at keypoint 'k_start' at frame 0"),
     "timeout_true": ({"segments.0.timeout_s": True}, "segments[0].timeout_s",
                      "Input should be a number, not true"),
     "family_contradicts_goals": ({"family": "leader_follower"}, "family",

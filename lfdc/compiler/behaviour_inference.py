@@ -57,8 +57,8 @@ def infer_behaviour(
         comment = f"line up behind the leader, one robot every {goal.spacing_m * 100:.1f} cm, and keep the line"
         end = b.keypoint_at(sig.frame_count - 1)
         timeout = max(60.0, 2 * sig.frame_count / sig.fps)
-    if b.keypoint_frame(end) < b.keypoint_frame(start):
-        end = start  # the robots were done before the trigger was seen: a segment of no length
+    if b.keypoint_frame(end) <= b.keypoint_frame(start):
+        end = b.keypoint_after(start)  # the robots were done before the trigger was seen
     segment = Segment(
         id="s_encircle" if kind == "intruder" else "s_follow",
         roles=[role],

@@ -238,7 +238,8 @@ def infer_contact(
 
 
 def _fix_keypoint_order(segments: list[Segment], b: TaskBuilder) -> None:
-    """A segment must not end before it starts (robots of a team disagree by a few frames)."""
+    """A segment must end at a later keypoint than it starts (robots of a team disagree by a
+    few frames; a retreat's ends both snap to the release): else it ends at the next one."""
     for i, seg in enumerate(segments):
-        if b.keypoint_frame(seg.end) < b.keypoint_frame(seg.start):
-            segments[i] = seg.model_copy(update={"end": seg.start})
+        if b.keypoint_frame(seg.end) <= b.keypoint_frame(seg.start):
+            segments[i] = seg.model_copy(update={"end": b.keypoint_after(seg.start)})

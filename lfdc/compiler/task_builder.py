@@ -136,17 +136,37 @@ class TaskBuilder:
             parts = [self.names.roles[r] for r in robots if r in self.names.roles]
             if frame not in (0, self.sig.frame_count - 1):
                 kind, event = "behaviour_trigger", "stop_moving"  # f(Rr): the robots change pace
-        if key not in self.keypoints:
-            self.keypoints[key] = Keypoint(
-                id=f"k{len(self.keypoints)}_{kind.split('_')[0]}_{key}",
-                frame=key,
-                time_s=round(key / self.sig.fps, 4),
+        return self._add_keypoint(key, kind, event, parts)
+
+    def _add_keypoint(self, frame: int, kind: str, event: str, parts: list[str]) -> str:
+        """The keypoint at ``frame`` (made with these type, event and participants if new)."""
+        if frame not in self.keypoints:
+            self.keypoints[frame] = Keypoint(
+                id=f"k{len(self.keypoints)}_{kind.split('_')[0]}_{frame}",
+                frame=frame,
+                time_s=round(frame / self.sig.fps, 4),
                 type=kind,
                 event=event,
                 participants=sorted(dict.fromkeys(parts)),
-                features=self.features_at(key),
+                features=self.features_at(frame),
             )
-        return self.keypoints[key].id
+        return self.keypoints[frame].id
+
+    def keypoint_after(self, kp_id: str) -> str:
+        """Where a segment starting at ``kp_id`` ends when its own end is not later (a segment
+        must span time): the next interaction or trigger, else the demo's end (made if new).
+
+        An interaction is preferred to the demo's end, at which a segment would hold its goal.
+        """
+        frame = self.keypoint_frame(kp_id)
+        later = [f for f in sorted(self.keypoints) if f > frame]
+        interactions = [f for f in later if self.keypoints[f].type != "boundary"]
+        if interactions or later:
+            return self.keypoints[(interactions or later)[0]].id
+        last = self.sig.frame_count - 1
+        if last <= frame:
+            return kp_id  # it starts at the last frame: nothing later exists to end at
+        return self._add_keypoint(last, "boundary", "end", [])
 
     def ordered_keypoints(self) -> list[Keypoint]:
         return [self.keypoints[f] for f in sorted(self.keypoints)]

@@ -153,17 +153,23 @@ def _demo_robots(task: TaskGraph) -> Iterator[Problem]:
 
 
 def _empty_segments(task: TaskGraph) -> Iterator[Problem]:
-    # A segment may start and end at one interaction keypoint: it reacts to that event and
-    # runs to its goal (a retreat at a release, an encircling at a late trigger). At a
-    # boundary keypoint (the demo's start or end) nothing happens that it could react to.
-    boundaries = {k.id for k in task.keypoints if k.type == "boundary"}
+    # A segment spans the demo from one keypoint to a later one; ending where it starts (the
+    # same keypoint, or another at the same frame) it spans nothing. (An end before the start
+    # is the time-order check's.)
+    frame_of = {k.id: k.frame for k in task.keypoints}
     for i, seg in enumerate(task.segments):
-        if seg.start == seg.end and seg.start in boundaries:
-            yield _problem(
-                ("segments", i, "end"),
-                f"segment '{seg.id}' starts and ends at boundary keypoint '{seg.start}': "
-                "it spans nothing; end it at a later keypoint",
-            )
+        if seg.start not in frame_of or frame_of.get(seg.end) != frame_of[seg.start]:
+            continue
+        where = (
+            f"starts and ends at keypoint '{seg.start}'"
+            if seg.start == seg.end
+            else f"starts at keypoint '{seg.start}' and ends at '{seg.end}', both"
+        )
+        yield _problem(
+            ("segments", i, "end"),
+            f"segment '{seg.id}' {where} at frame {frame_of[seg.start]}: it spans nothing; "
+            "end it at a later keypoint",
+        )
 
 
 def _source(task: TaskGraph) -> Iterator[Problem]:

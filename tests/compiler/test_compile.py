@@ -46,6 +46,8 @@ def test_compiled_file_validates_and_reads_back(task: str, compiled: dict, tmp_p
         before = text.split(f"- id: {seg.id}\n")[0].rstrip().splitlines()[-1]
         assert before.strip().startswith("#")
     assert result.task.family == task
+    frame = {k.id: k.frame for k in result.task.keypoints}
+    assert all(frame[s.end] > frame[s.start] for s in result.task.segments)  # none is empty
 
 
 def test_intruder_ring_goal_is_relative_to_the_intruder(compiled: dict) -> None:
@@ -211,8 +213,8 @@ def test_compiled_behaviour_task_runs_on_a_new_scene(
 
 
 def test_an_intruder_seen_only_after_the_robots_stopped_still_compiles(compiled: dict) -> None:
-    """A trigger seen late (the intruder hidden under a hand until the end) makes a
-    segment of no length, not a file that fails validation."""
+    """A trigger seen late (the intruder hidden under a hand until the end) makes a segment
+    from the trigger to the demo's end, not an empty one, nor a file that fails validation."""
     video, result = compiled["intruder_attack"]
     tracks = result.tracks
     n = tracks.frame_count
@@ -235,7 +237,8 @@ def test_an_intruder_seen_only_after_the_robots_stopped_still_compiles(compiled:
     again = compile_tracks(replace(tracks, objects=objects), video=video)
     (seg,) = again.task.segments
     frame = {k.id: k.frame for k in again.task.keypoints}
-    assert frame[seg.end] >= frame[seg.start] >= n - 15
+    assert n - 1 == frame[seg.end] > frame[seg.start] >= n - 15
+    assert validate_task_file(again.save(Path(video).with_name("late.yaml"))) == []
 
 
 def test_the_camera_profile_says_how_big_the_robots_are(compiled: dict, tmp_path: Path) -> None:

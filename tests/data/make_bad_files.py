@@ -262,7 +262,7 @@ CASES: dict[str, tuple[str, str, list[str]]] = {
         "    start: k0\n    end: k1\n    goal: {type: contact, object: box, toward: goal}",
         "    start: k0\n    end: k0\n    goal: {type: contact, object: box, toward: goal}",
         [
-            "23:5: segments[0].end: segment 's_approach' starts and ends at boundary keypoint 'k0': it spans nothing; end it at a later keypoint"
+            "23:5: segments[0].end: segment 's_approach' starts and ends at keypoint 'k0' at frame 0: it spans nothing; end it at a later keypoint"
         ],
     ),
     "billion_laughs": (

@@ -35,10 +35,8 @@ def task_graphs(draw: st.DrawFn, max_segments: int = 12) -> TaskGraph:
     segments = []
     for i in range(n_seg):
         role = roles[draw(st.integers(0, n_roles - 1))].id
-        a = draw(st.integers(0, n_kp - 1))
-        b = draw(
-            st.integers(a + 1 if a == 0 else a, n_kp - 1)
-        )  # k0 is a boundary: no empty segment
+        a = draw(st.integers(0, n_kp - 2))
+        b = draw(st.integers(a + 1, n_kp - 1))  # a segment ends at a later keypoint
         choices = ["ring", "retreat"] + (["contact"] if objects else [])
         kind = draw(st.sampled_from(choices))
         if kind == "ring":

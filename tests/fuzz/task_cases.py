@@ -112,7 +112,15 @@ def _feature_far(t: dict[str, Any], rng: random.Random) -> None:
 
 
 def _empty_segment(t: dict[str, Any], rng: random.Random) -> None:
-    _seg(t)["start"] = _seg(t)["end"] = rng.choice(["k_start", "k_start"])
+    """From a keypoint to itself, or to another keypoint at the same frame."""
+    kp = rng.choice(t["keypoints"])
+    _seg(t)["start"] = kp["id"]
+    if rng.random() < 0.5:
+        _seg(t)["end"] = kp["id"]
+    else:
+        twin = copy.deepcopy(kp) | {"id": f"{kp['id']}_twin"}
+        t["keypoints"].append(twin)
+        _seg(t)["end"] = twin["id"]
 
 
 def _bool_for_number(t: dict[str, Any], rng: random.Random) -> None:

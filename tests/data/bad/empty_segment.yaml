@@ -39,4 +39,4 @@ segments:
 edges:
   - {source: s_approach, target: s_contact}
   - {source: s_contact, target: s_retreat}
-# expect: 23:5: segments[0].end: segment 's_approach' starts and ends at boundary keypoint 'k0': it spans nothing; end it at a later keypoint
+# expect: 23:5: segments[0].end: segment 's_approach' starts and ends at keypoint 'k0' at frame 0: it spans nothing; end it at a later keypoint
