@@ -1,9 +1,9 @@
 """Semantic checks of a task graph, beyond what its schema can say.
 
 Every check yields :class:`Problem` s located by a path into the task file (the same paths
-pydantic uses), so the caller can place each one at its YAML line. The graph checks use
-networkx: ordering edges must form a DAG, and the segments a role runs must be totally
-ordered by it (a robot cannot run two skills at once).
+pydantic uses), so the caller can place each one at its YAML line. The graph checks
+(:mod:`lfdc.dsl.order`): ordering edges must form a DAG, and the segments a role runs must
+be totally ordered by it (a robot cannot run two skills at once).
 """
 
 from __future__ import annotations
@@ -11,16 +11,19 @@ from __future__ import annotations
 import itertools
 from collections import defaultdict
 from collections.abc import Iterable, Iterator, Sequence
-
-import networkx as nx
+from typing import TYPE_CHECKING
 
 from lfdc.dsl import entities as ent
 from lfdc.dsl.diagnostics import Loc, Problem
 from lfdc.dsl.goals import goal_references
 from lfdc.dsl.graph import Keypoint, Segment, TaskGraph
+from lfdc.dsl.order import SegmentOrder
 from lfdc.dsl.sanity import sanity_problems
 from lfdc.skills_lib.registry import SkillRegistry
 from lfdc.suggest import did_you_mean
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 # Which kinds of entity each goal field may name.
 _GOAL_FIELD_KINDS: dict[str, frozenset[str]] = {
@@ -256,6 +259,8 @@ def _skills(task: TaskGraph, registry: SkillRegistry) -> Iterator[Problem]:
 
 def order_graph(task: TaskGraph) -> nx.DiGraph:
     """Segments as nodes, ``order`` edges as arcs (``sync`` edges kept as attributes)."""
+    import networkx as nx
+
     graph = nx.DiGraph()
     graph.add_nodes_from(s.id for s in task.segments)
     for edge in task.edges:
@@ -266,19 +271,20 @@ def order_graph(task: TaskGraph) -> nx.DiGraph:
 
 def _graph(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
     segments = {s.id for s in task.segments}
-    graph = order_graph(task)
-    graph.remove_nodes_from([n for n in list(graph) if n not in segments])
-    graph.remove_edges_from(list(nx.selfloop_edges(graph)))  # reported by _references
+    arcs = [
+        (e.source, e.target)
+        for e in task.edges
+        if e.kind == "order" and e.source != e.target  # a self-loop: reported by _references
+        and e.source in segments and e.target in segments
+    ]  # fmt: skip
+    graph = SegmentOrder((s.id for s in task.segments), arcs)
     seg_index = {s.id: i for i, s in enumerate(task.segments)}
     edge_index = {(e.source, e.target): i for i, e in enumerate(task.edges) if e.kind == "order"}
-    try:
-        cycle = nx.find_cycle(graph)
-    except nx.NetworkXNoCycle:
-        cycle = None
+    cycle = graph.cycle()
     if cycle:
+        nodes: list[str] = cycle
         # Name the cycle from its segment that comes first in the file, and point at the edge
         # that closes it, so the message does not depend on traversal order.
-        nodes = [u for u, _ in cycle]
         first = min(range(len(nodes)), key=lambda i: seg_index.get(nodes[i], 0))
         nodes = nodes[first:] + nodes[:first]
         names = " -> ".join([*nodes, nodes[0]])
@@ -289,7 +295,7 @@ def _graph(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
         return
     # A role's segments must be totally ordered: consecutive ones in a topological order must be
     # connected by a path (reachability is transitive, so that covers every pair).
-    topo = nx.lexicographical_topological_sort(graph, key=seg_index.__getitem__)
+    topo = graph.topological(seg_index)
     position = {node: i for i, node in enumerate(topo)}
     by_role: dict[str, list[str]] = defaultdict(list)
     for seg in task.segments:
@@ -300,7 +306,7 @@ def _graph(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
     for role, role_segments in by_role.items():
         ordered = sorted(dict.fromkeys(role_segments), key=position.__getitem__)
         for a, b in itertools.pairwise(ordered):
-            if not nx.has_path(graph, a, b) and frozenset((a, b)) not in reported:
+            if not graph.has_path(a, b) and frozenset((a, b)) not in reported:
                 reported.add(frozenset((a, b)))
                 yield Problem(
                     ("segments", seg_index[b], "roles"),
@@ -309,9 +315,7 @@ def _graph(task: TaskGraph, _: SkillRegistry) -> Iterator[Problem]:
     for i, edge in enumerate(task.edges):
         if edge.kind != "sync" or edge.source not in segments or edge.target not in segments:
             continue
-        if nx.has_path(graph, edge.source, edge.target) or nx.has_path(
-            graph, edge.target, edge.source
-        ):
+        if graph.has_path(edge.source, edge.target) or graph.has_path(edge.target, edge.source):
             yield Problem(
                 ("edges", i, "kind"),
                 f"segments '{edge.source}' and '{edge.target}' are ordered, they cannot also start together",

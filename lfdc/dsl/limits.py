@@ -111,17 +111,32 @@ def check_yaml_limits(text: str, filename: str, error_cls: type[FileFormatError]
         if top.nodes > MAX_NODES:
             fail(event.start_mark, f"more than {MAX_NODES:,} nodes (the most lfdc reads)")
 
+    scalar = yaml.ScalarEvent
     try:
         for event in yaml.parse(text, Loader=yaml.CSafeLoader):
-            if isinstance(event, yaml.CollectionStartEvent):
+            if event.__class__ is scalar:  # most events: counted inline (add() per scalar is slow)
+                if event.anchor is not None:
+                    sizes[event.anchor] = 1
+                if stack:
+                    top = stack[-1]
+                    top.items += 1
+                    top.nodes += 1
+                    if top.items > 2 * MAX_COLLECTION_ITEMS:
+                        fail(
+                            top.mark,
+                            f"more than {MAX_COLLECTION_ITEMS:,} items in one list or mapping",
+                        )
+                    if top.nodes > MAX_NODES:
+                        fail(
+                            event.start_mark, f"more than {MAX_NODES:,} nodes (the most lfdc reads)"
+                        )
+            elif isinstance(event, yaml.CollectionStartEvent):
                 if len(stack) >= MAX_DEPTH:
                     fail(event.start_mark, f"nested deeper than {MAX_DEPTH} levels")
                 stack.append(_Open(event.anchor, event.start_mark))
             elif isinstance(event, yaml.CollectionEndEvent):
                 done = stack.pop()
                 add(event, done.nodes, done.anchor)
-            elif isinstance(event, yaml.ScalarEvent):
-                add(event, 1, event.anchor)
             elif isinstance(event, yaml.AliasEvent):
                 aliases += 1
                 if aliases > MAX_ALIASES:

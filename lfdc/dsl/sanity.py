@@ -4,7 +4,7 @@ A ring of radius 100 m around an intruder on a 0.8 m table, a role of a billion 
 demo robot listed twice or with id -1, a homography that maps the image to a line: each
 validates as a type and fails (or hangs) later. These checks say so at the field, as the
 other semantic checks do (:mod:`lfdc.dsl.checks` runs them). The table and robot limits are
-the simulator's (``lfdc.sim.scene``), imported lazily so ``lfdc validate`` stays light.
+the simulator's (``lfdc.sim.table``, ``lfdc.robot``), imported lazily so ``lfdc validate`` stays light.
 """
 
 from __future__ import annotations
@@ -45,10 +45,9 @@ def _problem(loc: tuple[int | str, ...], message: str) -> Problem:
 
 def _table() -> tuple[float, float]:
     """Width and height (m) of the table every scene family is generated on."""
-    from lfdc.sim.scene import TableSpec
+    from lfdc.sim.table import TABLE_HEIGHT_M, TABLE_WIDTH_M
 
-    table = TableSpec()
-    return table.width_m, table.height_m
+    return TABLE_WIDTH_M, TABLE_HEIGHT_M
 
 
 def _length_fields(model: Any) -> Iterator[tuple[str, float]]:

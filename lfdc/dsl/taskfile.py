@@ -10,9 +10,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Any
-
-from ruamel.yaml.comments import CommentedMap, CommentedSeq
+from typing import TYPE_CHECKING, Any
 
 from lfdc.dsl.checks import check_task
 from lfdc.dsl.graph import TaskGraph
@@ -30,6 +28,9 @@ from lfdc.dsl.yamlio import (
 from lfdc.errors import TaskFileError
 from lfdc.files import atomic_write_text
 from lfdc.skills_lib.registry import SkillRegistry, default_registry
+
+if TYPE_CHECKING:
+    from ruamel.yaml.comments import CommentedMap
 
 SCHEMA_PATH = Path(__file__).with_name("schema") / "task-v1.schema.json"
 SCHEMA_COMMENT_PREFIX = "yaml-language-server: $schema="
@@ -148,6 +149,8 @@ def task_to_tree(task: TaskGraph, segment_comments: dict[str, str] | None = None
     """A task as a commented tree; ``segment_comments`` maps segment id -> a comment line."""
     tree = model_to_yaml_tree(task)
     segments = tree.get("segments")
+    from ruamel.yaml.comments import CommentedSeq
+
     if segment_comments and isinstance(segments, CommentedSeq):
         for i, seg in enumerate(segments):
             comment = segment_comments.get(seg.get("id", ""))

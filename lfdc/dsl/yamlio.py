@@ -15,18 +15,19 @@ import os
 import types
 import typing
 from collections.abc import Iterable, Sequence
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import pydantic
-from ruamel.yaml import YAML
-from ruamel.yaml.comments import CommentedMap, CommentedSeq
-from ruamel.yaml.error import MarkedYAMLError
 
 from lfdc.dsl import limits
 from lfdc.dsl.diagnostics import Diagnostic
 from lfdc.dsl.strict import bool_problems
 from lfdc.errors import FileFormatError
 from lfdc.suggest import did_you_mean
+
+if TYPE_CHECKING:  # ruamel is imported where a round trip needs it: `lfdc validate` does not
+    from ruamel.yaml import YAML
+    from ruamel.yaml.comments import CommentedMap
 
 ModelT = TypeVar("ModelT", bound=pydantic.BaseModel)
 Loc = tuple[int | str, ...]
@@ -44,6 +45,8 @@ def format_loc(loc: Iterable[int | str]) -> str:
 
 
 def _yaml() -> YAML:
+    from ruamel.yaml import YAML
+
     yaml = YAML(typ="rt")
     yaml.preserve_quotes = True
     yaml.indent(mapping=2, sequence=4, offset=2)
@@ -53,6 +56,8 @@ def _yaml() -> YAML:
 
 def parse_yaml_text(text: str, filename: str, error_cls: type[FileFormatError]) -> Any:
     """Parse YAML text into ruamel's commented tree; syntax errors name their line."""
+    from ruamel.yaml.error import MarkedYAMLError
+
     limits.check_yaml_limits(text, filename, error_cls)
     try:
         return _yaml().load(text)
@@ -123,14 +128,30 @@ def _yaml_node_position(node: Any, loc: Sequence[int | str]) -> tuple[int, int]:
 _YAML_CONSTRUCTOR: Any = None
 
 
+_STR_TAG = "tag:yaml.org,2002:str"  # most scalars of a task file: ids, labels, skills
+
+
 def _yaml_node_to_plain(node: Any) -> Any:
     import yaml
 
+    mapping, sequence = yaml.MappingNode, yaml.SequenceNode
+
+    def plain(node: Any) -> Any:
+        if node.tag == _STR_TAG and node.__class__ is yaml.ScalarNode:
+            return node.value  # what SafeConstructor.construct_yaml_str returns, 20x faster
+        if isinstance(node, mapping):
+            return {str(plain(k)): plain(v) for k, v in node.value}
+        if isinstance(node, sequence):
+            return [plain(v) for v in node.value]
+        return _scalar(node)
+
+    return plain(node)
+
+
+def _scalar(node: Any) -> Any:
+    import yaml
+
     global _YAML_CONSTRUCTOR
-    if isinstance(node, yaml.MappingNode):
-        return {str(_yaml_node_to_plain(k)): _yaml_node_to_plain(v) for k, v in node.value}
-    if isinstance(node, yaml.SequenceNode):
-        return [_yaml_node_to_plain(v) for v in node.value]
     if _YAML_CONSTRUCTOR is None:
         _YAML_CONSTRUCTOR = yaml.constructor.SafeConstructor()
     try:
@@ -162,6 +183,8 @@ def node_position(doc: Any, loc: Sequence[int | str]) -> tuple[int, int]:
     """
     if hasattr(doc, "start_mark"):
         return _yaml_node_position(doc, loc)
+    from ruamel.yaml.comments import CommentedMap, CommentedSeq
+
     line, col = 1, 1
     node = doc
     for part in loc:
@@ -401,6 +424,8 @@ def _plain_fields(value: Any) -> Any:
 
 
 def _to_commented(value: Any) -> Any:
+    from ruamel.yaml.comments import CommentedMap, CommentedSeq
+
     if isinstance(value, dict):
         out = CommentedMap()
         for k, v in value.items():

@@ -29,6 +29,7 @@ from lfdc.dsl.yamlio import (
 from lfdc.errors import SceneFileError
 from lfdc.files import atomic_write_text
 from lfdc.robot import MAX_ROBOTS, RobotModel
+from lfdc.sim.table import TABLE_HEIGHT_M, TABLE_WIDTH_M
 
 ArucoDictName = Literal[
     "DICT_4X4_50",
@@ -78,8 +79,8 @@ def _check_colour(value: str) -> str:
 class TableSpec(StrictModel):
     """The table top: its size and the walls standing at its edge."""
 
-    width_m: Annotated[float, Field(gt=0, le=MAX_TABLE_SIDE_M)] = 0.80
-    height_m: Annotated[float, Field(gt=0, le=MAX_TABLE_SIDE_M)] = 0.60
+    width_m: Annotated[float, Field(gt=0, le=MAX_TABLE_SIDE_M)] = TABLE_WIDTH_M
+    height_m: Annotated[float, Field(gt=0, le=MAX_TABLE_SIDE_M)] = TABLE_HEIGHT_M
     wall_thickness_m: Annotated[float, Field(gt=0, le=MAX_TABLE_SIDE_M)] = 0.02
 
 
