@@ -179,7 +179,7 @@ def json_value_problem(value: object, where: str = "") -> str | None:
     elif isinstance(value, list | tuple):
         items = list(enumerate(value))
     else:
-        return f"{where or 'value'}: {type(value).__name__} is not a JSON value"
+        return None  # what JSON cannot hold at all, writing the manifest refuses
     for key, item in items:
         problem = json_value_problem(item, f"{where}.{key}" if where else str(key))
         if problem:

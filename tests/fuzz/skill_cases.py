@@ -389,8 +389,9 @@ ARCHIVE_BREAKS = (
 def archive_case(rng: random.Random, folder: Path, base: Path, name: str) -> list[Case]:
     """A hostile archive imported into a copy of the base store and into an empty store."""
     path = folder / f"archive_{name}.tar.gz"
-    if path.is_dir():
-        path.rmdir()
+    if path.is_dir():  # the last case of this name may have made a folder or a file here
+        shutil.rmtree(path)
+    path.unlink(missing_ok=True)
     archive_bytes(path, base / REF, name, rng)
     store = _fresh_copy(base, folder, "store_import")
     empty = folder / "store_empty"
