@@ -3,8 +3,8 @@
 Issue 22's targets: 0 tracebacks, 0 hangs (every case under 5 s), 0 inputs changed, 0
 outputs left after an error, 0 invalid inputs accepted (targeted classes; a random mutation
 may stay valid and is judged only on its handling), over at least 2,000 generated bad inputs.
-The makers are the CI suite's (``tests/fuzz``), seeded here. Skill folders are not fuzzed
-yet (their store is being written). Writes ``bench/results/fuzz.json``.
+The makers are the CI suite's (``tests/fuzz``), seeded here; skill folders and archives
+included (a real learned skill, damaged). Writes ``bench/results/fuzz.json``.
 Run: ``python bench/bench_fuzz.py [--scale 1.0] [--seed 2026]``.
 """
 
@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.machine import machine_info, utc_now  # noqa: E402
-from tests.fuzz import other_cases, task_cases  # noqa: E402
+from tests.fuzz import other_cases, skill_cases, task_cases  # noqa: E402
 from tests.fuzz.judge import CASE_LIMIT_S, Case, Outcome, run_case  # noqa: E402
 
 RESULTS = Path(__file__).with_name("results") / "fuzz.json"
@@ -37,6 +37,9 @@ SCENE_MUTANTS = 100
 PER_VIDEO_CLASS = 10
 PER_PROFILE_CLASS = 10
 SEEDS = 40
+# Each damaged store goes through 8 commands, each archive through 4 imports.
+PER_SKILL_FOLDER_CLASS = 8
+PER_ARCHIVE_CLASS = 10
 MIN_INPUTS = 2_000
 
 
@@ -93,6 +96,7 @@ def generate_and_run(folder: Path, rng: random.Random, scale: float) -> tuple[li
         for _ in range(_count(PER_PROFILE_CLASS, scale)):
             run(other_cases.profile_case(rng, folder, video, name))
             inputs += 1
+    inputs += _skill_cases(folder, video, rng, scale, run)
     usage = other_cases.usage_cases(folder, task, scene)
     outputs = other_cases.output_cases(folder, task, scene, video)
     seeds = other_cases.seed_cases(rng, folder, task, _count(SEEDS, scale))
@@ -100,6 +104,22 @@ def generate_and_run(folder: Path, rng: random.Random, scale: float) -> tuple[li
         run(cases)
         inputs += len(cases)
     return outcomes, inputs
+
+
+def _skill_cases(folder: Path, video: Path, rng: random.Random, scale: float, run: Any) -> int:
+    """Damaged copies of a real stored skill and hostile archives; returns the input count."""
+    (folder / "skills").mkdir()
+    base = skill_cases.make_base_store(folder / "skills")
+    inputs = 0
+    for name in sorted(skill_cases.FOLDER_BREAKS):
+        for _ in range(_count(PER_SKILL_FOLDER_CLASS, scale)):
+            run(skill_cases.folder_case(rng, folder, base, video, name))
+            inputs += 1
+    for name in skill_cases.ARCHIVE_BREAKS:
+        for _ in range(_count(PER_ARCHIVE_CLASS, scale)):
+            run(skill_cases.archive_case(rng, folder, base, name))
+            inputs += 1
+    return inputs
 
 
 def summarise(outcomes: list[Outcome], inputs: int, wall_s: float, scale: float) -> dict[str, Any]:
@@ -115,6 +135,7 @@ def summarise(outcomes: list[Outcome], inputs: int, wall_s: float, scale: float)
         "hangs": sum(1 for o in outcomes if o.hung),
         "inputs_changed": sum(1 for o in outcomes if o.inputs_changed),
         "outputs_left_after_error": sum(1 for o in outcomes if o.outputs_left),
+        "multi_line_messages": sum(1 for o in outcomes if o.multi_line_message),
         "invalid_accepted": sum(1 for o in outcomes if o.accepted_invalid),
         "wrong_exit_code": sum(1 for o in outcomes if o.wrong_exit),
     }
@@ -137,7 +158,11 @@ def summarise(outcomes: list[Outcome], inputs: int, wall_s: float, scale: float)
         "exit_codes_by_class": {k: dict(sorted(v.items())) for k, v in sorted(exits.items())},
         "random_task_mutants_valid": sum(1 for o in mutants if o.exit_code == 0),
         "random_task_mutants": len(mutants),
-        "skill_folders": "not fuzzed: the skill store is being written",
+        "skill_inputs": {
+            "damaged_folders": sum(1 for o in outcomes if o.case.kind.startswith("skill:"))
+            // len(skill_cases.store_commands("", Path("s"), Path("f"), Path("v"))),
+            "hostile_archives": sum(1 for o in outcomes if o.case.kind.startswith("archive:")) // 4,
+        },
         "failures": [o.describe()[:2000] for o in failures[:20]],
     }
 

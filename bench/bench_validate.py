@@ -8,7 +8,9 @@ Run: ``python bench/bench_validate.py``.
 from __future__ import annotations
 
 import json
+import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -80,20 +82,28 @@ def sorting_task(n_segments: int, n_teams: int = 4) -> TaskGraph:
     )
 
 
+def _children_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def time_validate(path: Path, repeats: int) -> dict[str, float]:
-    times = []
+    """Wall time (the target's measure) and CPU time (what a loaded machine does not inflate)."""
+    times, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), _children_cpu_s()
         proc = subprocess.run(
             [sys.executable, "-m", "lfdc", "validate", str(path)], capture_output=True, text=True
         )
         times.append(time.perf_counter() - start)
+        cpu.append(_children_cpu_s() - start_cpu)
         if proc.returncode != 0:
             raise SystemExit(f"validate failed on {path}:\n{proc.stdout}{proc.stderr}")
     return {
         "median_s": statistics.median(times),
         "min_s": min(times),
         "max_s": max(times),
+        "median_cpu_s": statistics.median(cpu),
         "runs": repeats,
     }
 
@@ -102,6 +112,8 @@ def main() -> None:
     results: dict[str, object] = {
         "machine": platform.platform(),
         "python": platform.python_version(),
+        "cpu_count": os.cpu_count(),
+        "load_average_before": [round(x, 2) for x in os.getloadavg()],
     }
     with tempfile.TemporaryDirectory() as tmp:
         for n, target, repeats in ((100, 0.5, 9), (5000, 5.0, 3)):
@@ -113,7 +125,11 @@ def main() -> None:
                 file_kib=path.stat().st_size / 1024,
             )
             results[f"segments_{n}"] = timing
-            print(f"{n:>5} segments: median {timing['median_s']:.3f} s (target < {target} s)")
+            print(
+                f"{n:>5} segments: median {timing['median_s']:.3f} s wall, "
+                f"{timing['median_cpu_s']:.3f} s CPU (target < {target} s)"
+            )
+    results["load_average_after"] = [round(x, 2) for x in os.getloadavg()]
     RESULTS.parent.mkdir(exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print(f"wrote {RESULTS}")
