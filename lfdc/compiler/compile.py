@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 # What compiling needs after tracking, imported while the video is tracked (see
 # :func:`compile_video`): on a slow machine they take a second or more to import.
 LATER_STAGES = (
-    "scipy.signal",  # the tracker's heading smoothing, at the end of tracking
+    "scipy.ndimage",  # the tracker's heading smoothing, at the end of tracking
     "lfdc.compiler.classifier",
     "lfdc.compiler.inference",
     "lfdc.compiler.keypoints",

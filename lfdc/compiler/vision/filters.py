@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 
@@ -175,10 +176,6 @@ def smooth_runs(theta: np.ndarray, have: np.ndarray, window: int) -> None:
 
     Angles are unwrapped first; runs shorter than the window are left as measured.
     """
-    # Here, not at the top: scipy.signal imports scipy.stats, a second's work on a slow
-    # machine, which only the end of tracking needs (``lfdc compile`` loads it meanwhile).
-    from scipy.signal import savgol_filter
-
     if window < 3:
         return
     window |= 1
@@ -189,4 +186,62 @@ def smooth_runs(theta: np.ndarray, have: np.ndarray, window: int) -> None:
     for run in np.split(idx, breaks + 1):
         if run.size >= window:
             seg = np.unwrap(theta[run])
-            theta[run] = savgol_filter(seg, window, 2)
+            theta[run] = savgol_quadratic(seg, window)
+
+
+# ``scipy.signal.savgol_filter`` (mode "interp") for the one case the trackers use: 1-D
+# float64, order 2, no derivative. The same operations in the same order (scipy.linalg's
+# least squares, ndimage's convolution, its edge polynomials), so the same bits, which
+# tests/compiler/test_savgol.py checks: importing scipy.signal means importing
+# scipy.stats too, most of a second of ``lfdc compile``'s start on a fast machine.
+_SAVGOL_ORDER = 2  # a heading's quadratic trend over the window
+
+
+@functools.cache
+def _savgol_coeffs(window: int) -> np.ndarray:
+    """``scipy.signal.savgol_coeffs(window, 2)`` for an odd ``window``."""
+    from scipy.linalg import lstsq
+
+    half = window // 2
+    x = np.arange(-half, window - half, dtype=np.float64)[::-1]  # reversed: a convolution
+    a = x ** np.arange(_SAVGOL_ORDER + 1, dtype=np.float64).reshape(-1, 1)
+    y = np.zeros(_SAVGOL_ORDER + 1)
+    y[0] = 1.0
+    coeffs, _, _, _ = lstsq(a, y, cond=np.finfo(np.float64).eps * max(a.shape))
+    coeffs.setflags(write=False)
+    return coeffs
+
+
+def _edge_fit(values: np.ndarray, start: int, stop: int) -> np.ndarray:
+    """The order-2 least-squares polynomial through ``values`` (one window), evaluated at
+    window offsets ``start..stop``: ``scipy.signal``'s ``_fit_edge`` for 1-D input."""
+    from scipy.linalg import lstsq
+
+    n = values.shape[0]
+    x = np.arange(0, n, dtype=np.float64)
+    powers = np.arange(_SAVGOL_ORDER + 1, dtype=np.float64)[::-1]
+    lhs = x[:, None] ** powers[None, :]
+    scale = np.sqrt(np.sum(lhs * lhs, axis=0))
+    lhs /= scale
+    c, _, _, _ = lstsq(lhs, values.reshape(n, -1), cond=n * np.finfo(np.float64).eps)
+    c = (c.T / scale).T
+    at = np.arange(start, stop, dtype=np.float64).reshape(-1, 1)
+    out = np.zeros_like(at)
+    for j in range(c.shape[0]):
+        out = out * at + c[j, ...]
+    return out.reshape(-1)
+
+
+def savgol_quadratic(x: np.ndarray, window: int) -> np.ndarray:
+    """``scipy.signal.savgol_filter(x, window, 2)``, bit for bit, for 1-D float64 ``x``
+    and an odd ``window`` no longer than ``x``."""
+    from scipy.ndimage import convolve1d
+
+    x = np.asarray(x, dtype=np.float64)
+    if window % 2 == 0 or not _SAVGOL_ORDER < window <= x.shape[0]:
+        raise ValueError(f"window {window} must be odd, above 2 and at most {x.shape[0]}")
+    y = convolve1d(x, _savgol_coeffs(window), mode="constant")
+    half, n = window // 2, x.shape[0]
+    y[:half] = _edge_fit(x[:window], 0, half)
+    y[n - half :] = _edge_fit(x[n - window :], window - half, window)
+    return y
