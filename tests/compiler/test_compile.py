@@ -17,18 +17,19 @@ import pytest
 from lfdc.compiler import classifier as clf
 from lfdc.compiler.compile import CompileResult, compile_tracks, compile_video
 from lfdc.dsl.taskfile import load_task, validate_task_file
-from lfdc.sim.demonstrators.record import record_demo
 from lfdc.sim.groundtruth import DemoGroundTruth, truth_path_for
+
+# One xdist worker runs this module, so its module fixtures (the compiled demos) are built once.
+pytestmark = pytest.mark.xdist_group("test_compile")
 
 SEEDS = {"intruder_attack": 7, "leader_follower": 7, "object_transport": 7}
 
 
 @pytest.fixture(scope="module")
-def compiled(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Path, CompileResult]]:
+def compiled(demo_video) -> dict[str, tuple[Path, CompileResult]]:
     out = {}
-    folder = tmp_path_factory.mktemp("demos")
     for task, seed in SEEDS.items():
-        video = record_demo(task, seed, None, folder / f"{task}.mp4")
+        video = demo_video(task, seed)  # recorded once per run, whichever worker asks first
         out[task] = (video, compile_video(video))
     return out
 
@@ -135,11 +136,13 @@ def _nothing_to_act_on(path: Path) -> None:
 
 
 def _truncated(path: Path) -> None:
-    video = record_demo("intruder_attack", 3, None, path.with_name("full.mp4"))
+    from lfdc.sim.scripted import demo_scene
+
+    # A filmed scene, not a recorded demo: only the file's bytes matter here.
+    video = demo_scene(n_frames=90, n_robots=2).write(path.with_name("full.mp4"))
     data = video.read_bytes()
     path.write_bytes(data[: len(data) // 3])
     video.unlink()
-    truth_path_for(video).unlink()
 
 
 @pytest.mark.parametrize(

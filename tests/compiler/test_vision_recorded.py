@@ -26,9 +26,9 @@ HEAVY = {
 }
 
 
-def _record(demo_video, task: str, effects: dict | None) -> tuple[Path, object]:
+def _record(demo_video, task: str, effects: dict | None, seed: int = 1) -> tuple[Path, object]:
     fx = scene_mod.EffectsSpec(**effects) if effects else None
-    video = demo_video(task, 1, None, fx)
+    video = demo_video(task, seed, None, fx)
     return video, groundtruth.DemoGroundTruth.load(groundtruth.truth_path_for(video))
 
 
@@ -99,12 +99,15 @@ def test_calibration_file_and_per_frame_homography(tmp_path: Path, demo_video) -
 
 def test_marked_box_heading_is_absolute(tmp_path: Path, demo_video) -> None:
     """object_rotate paints a white dot towards +theta: the box's heading loses its pi/2 ambiguity."""
-    video, truth = _record(demo_video, "object_rotate", None)
+    # Seed 704: a half turn in 443 frames (seed 1 turns 0.76 rad in 2,153), shared with
+    # tests/skills_lib/test_goal_classifier.py.
+    video, truth = _record(demo_video, "object_rotate", None, seed=704)
     tracks = track_video(video)
     (o,) = truth.objects
     (t,) = [c for c in tracks.objects if c.colour == o.colour and c.kind == "object"]
     assert t.symmetry_rad == pytest.approx(2 * math.pi)
     v = t.valid
+    assert np.ptp(np.unwrap(np.asarray(o.theta))) > 3.0  # it turned past any symmetry
     err = np.angle(np.exp(1j * (t.theta[v] - np.asarray(o.theta)[v])))
     assert math.degrees(float(np.sqrt(np.mean(err**2)))) <= 2.0
 

@@ -24,6 +24,9 @@ from lfdc.runtime.baseline.rewards import RewardWeights, assign_slots, line_rewa
 from lfdc.sim.generate import generate_scene
 from lfdc.sim.success import path_slots
 
+# One xdist worker runs this module: its module fixtures (tiny trained models) are built once.
+pytestmark = pytest.mark.xdist_group("test_baseline")
+
 CASES = [("intruder_attack", 3), ("intruder_attack", 5), ("leader_follower", 4)]
 
 

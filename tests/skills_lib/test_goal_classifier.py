@@ -207,13 +207,12 @@ def test_a_rendered_frame_is_scored_through_its_view(saved) -> None:
 
 
 @pytest.fixture(scope="module")
-def rotate_demo(tmp_path_factory: pytest.TempPathFactory):
+def rotate_demo(demo_video):
     """One recorded object-rotate demo, compiled from its pixels."""
     from lfdc.compiler.compile import compile_video
-    from lfdc.sim.demonstrators.record import record_demo
     from lfdc.skills_lib.learned.goal_demo import goal_demo_from_compile, learned_segment
 
-    video = record_demo("object_rotate", 704, None, tmp_path_factory.mktemp("demo") / "r.mp4")
+    video = demo_video("object_rotate", 704)
     result = compile_video(video)
     seg = learned_segment(result.task)
     return goal_demo_from_compile(video, result.task, result.tracks, seg)

@@ -13,7 +13,7 @@ import pytest
 from lfdc.dsl.taskfile import load_task
 from lfdc.errors import LfdcError
 from lfdc.robot import DEFAULT_ROBOT
-from lfdc.sim.demonstrators.record import record_demo
+from lfdc.sim.groundtruth import truth_path_for
 from lfdc.skills_lib.learned.checkpoint import CHECKPOINT_DIR, MODEL_FILE, REPLAY_FILE
 from lfdc.skills_lib.learned.config import LearnConfig
 from lfdc.skills_lib.learned.demos import load_demos, recovered_wheels
@@ -21,6 +21,9 @@ from lfdc.skills_lib.learned.env import ContactEnv
 from lfdc.skills_lib.learned.evaluate import evaluate, sb3_policy
 from lfdc.skills_lib.learned.learn import train
 from lfdc.skills_lib.learned.spec import ContactSpec, contact_spec, learn_entries
+
+# One xdist worker runs this module: its module fixtures (demos, a checkpointed run) are built once.
+pytestmark = pytest.mark.xdist_group("test_learned_learn")
 
 # Tiny but real: one env in-process (no start-up of worker processes), small batches.
 TINY = LearnConfig(
@@ -37,9 +40,11 @@ def spec() -> ContactSpec:
 
 
 @pytest.fixture(scope="module")
-def demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def demos(tmp_path_factory: pytest.TempPathFactory, demo_video) -> Path:
     folder = tmp_path_factory.mktemp("demos")
-    record_demo("object_transport", 700_000, None, folder / "object_transport_700000.mp4")
+    video = demo_video("object_transport", 700_000)  # shared with test_learned_skill.py
+    for src in (video, truth_path_for(video)):
+        shutil.copyfile(src, folder / src.name.replace(video.stem, "object_transport_700000"))
     return folder
 
 

@@ -152,15 +152,18 @@ def test_lfdc_learn_user_errors_are_one_line_and_exit_1(
 
 
 def test_learning_a_task_stores_the_next_version_and_points_the_task_file_at_it(
-    stored: Path, tmp_path: Path
+    stored: Path, tmp_path: Path, demo_video
 ) -> None:
-    from lfdc.sim.demonstrators.record import record_demo
+    from lfdc.sim.groundtruth import truth_path_for
     from lfdc.skills_lib.learned.learn_task import learn_task
 
     root = tmp_path / "skills"
     shutil.copytree(stored, root / "transport@1")  # transport@1 is taken
     demos = tmp_path / "demos"
-    record_demo("object_transport", 700_000, None, demos / "object_transport_700000.mp4")
+    demos.mkdir()
+    video = demo_video("object_transport", 700_000)  # shared with test_learned_learn.py
+    for src in (video, truth_path_for(video)):
+        shutil.copyfile(src, demos / src.name.replace(video.stem, "object_transport_700000"))
     task_file = tmp_path / "task.yaml"
     shutil.copyfile("examples/object_transport.yaml", task_file)
     tiny = {"vec": "dummy", "n_envs": 1, "max_steps": 120, "learning_starts": 60,

@@ -20,7 +20,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
-from scipy.optimize import linear_sum_assignment
 
 from lfdc.angles import wrap_angle
 from lfdc.compiler.tracks import ObjectTrack, RobotTrack, lead_in_frames
@@ -208,6 +207,19 @@ class _Track:
         return spec.reach_per_side * math.sqrt(self.typical_area())
 
 
+def assign(cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``scipy.optimize.linear_sum_assignment(cost)``; one track or one detection (most
+    frames of most demos) is the cheapest entry of its row or column, found without
+    importing scipy.optimize (a third of a second of a compile's start)."""
+    if cost.shape[0] == 1:
+        return np.zeros(1, np.intp), np.array([int(np.argmin(cost[0]))], np.intp)
+    if cost.shape[1] == 1:
+        return np.array([int(np.argmin(cost[:, 0]))], np.intp), np.zeros(1, np.intp)
+    from scipy.optimize import linear_sum_assignment
+
+    return linear_sum_assignment(cost)
+
+
 class ObjectTracker:
     """Hungarian assignment of object detections to Kalman-predicted tracks, per colour."""
 
@@ -247,7 +259,7 @@ class ObjectTracker:
                 if held[i]:  # what shows of it may be any part of its footprint
                     gate[i] += t.reach_m(self.spec)
                 gate[i] += min(t.hidden * self.dt * _HIDDEN_SPEED_MPS, _HIDDEN_REACH_M)
-            rows, cols = linear_sum_assignment(cost)
+            rows, cols = assign(cost)
             pairs = [(i, j) for i, j in zip(rows, cols, strict=True) if cost[i, j] <= gate[i]]
         used_t, used_d = {i for i, _ in pairs}, {j for _, j in pairs}
         full = partial = 0
