@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.signal import savgol_filter
-
 from lfdc.compiler.vision.filters import savgol_quadratic
 
 
 @pytest.mark.parametrize("window", [3, 5, 7, 9, 11, 15, 21, 31])
 @pytest.mark.parametrize("length", [31, 32, 57, 400])
 def test_savgol_quadratic_is_scipys_bit_for_bit(window: int, length: int) -> None:
+    from scipy.signal import savgol_filter  # here: its import is a second at collection
+
     rng = np.random.default_rng(window * 1000 + length)
     # A heading's shape: an unwrapped drift with measurement noise, and a plain ramp.
     for x in (np.cumsum(rng.normal(0, 0.05, length)) + 40.0, np.linspace(-3, 9, length)):
