@@ -26,7 +26,10 @@ def demo_video(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Path]:
 
     from lfdc.sim.demonstrators.record import record_demo
 
-    root = tmp_path_factory.getbasetemp().parent / "demo_cache"  # shared by the workers
+    # This run's base folder: xdist workers each have a folder in it; a run without xdist
+    # has only its own (whose parent, shared by every run, would keep stale demos).
+    base = tmp_path_factory.getbasetemp()
+    root = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "demo_cache"
     root.mkdir(exist_ok=True)
 
     def get(task: str, seed: int, robots: int | None = None, effects: Any = None) -> Path:
