@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -81,6 +82,29 @@ def _fails_on_5(n: int, frame: np.ndarray) -> list[ObjectDetection]:
 def test_a_detector_error_is_raised_in_the_parent(video: Path) -> None:
     with VideoReader(video) as reader, pytest.raises(RuntimeError, match="bad frame 5"):
         list(ahead._in_process(reader, _fails_on_5))
+
+
+class _PausingReader(VideoReader):
+    """Stops for a while after frame 1: a worker that failed on frame 0 is gone by then."""
+
+    def frames(self, *args, **kwargs):
+        for n, frame in enumerate(super().frames(*args, **kwargs)):
+            yield frame
+            if n == 1:
+                time.sleep(1.0)
+
+
+def _fails_on_0(n: int, frame: np.ndarray) -> list[ObjectDetection]:
+    if n == 0:
+        raise ValueError("bad frame 0")
+    return []
+
+
+def test_a_detector_error_is_raised_even_after_the_worker_is_gone(video: Path) -> None:
+    # The frame numbers sent after the worker ended meet a closed pipe: its error is raised,
+    # not the pipe's.
+    with _PausingReader(video) as reader, pytest.raises(RuntimeError, match="bad frame 0"):
+        list(ahead._in_process(reader, _fails_on_0))
 
 
 def test_stopping_early_ends_the_worker(video: Path) -> None:

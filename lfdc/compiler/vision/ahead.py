@@ -90,7 +90,11 @@ def _in_process(reader: VideoReader, detect: Detect) -> Iterator[tuple[np.ndarra
     pending: deque[np.ndarray] = deque()
     try:
         for n, frame in enumerate(reader.frames(into=ring)):
-            conn.send(n)
+            try:
+                conn.send(n)
+            except BrokenPipeError:  # the worker has ended: what it sent last says why
+                while True:
+                    _receive(conn)  # its results, then its error (or that it died)
             pending.append(frame)
             if len(pending) > DEPTH:
                 yield pending.popleft(), _receive(conn)
