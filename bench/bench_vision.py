@@ -217,19 +217,21 @@ def compile_vs_bare_pass(task: str, seed: int, robots: int, repeats: int, tmp: P
     video = record_demo(task, seed, robots, tmp / f"compile_{task}_{seed}.mp4")
     out = tmp / "compiled.yaml"
     command = [sys.executable, "-m", "lfdc", "compile", str(video), "-o", str(out)]
-    compile_s, bare_s, bare_loop_s = [], [], []
+    compile_s, bare_s, bare_loop_s, compile_cpu, bare_cpu = [], [], [], [], []
     frames = 0
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _children_cpu_s()
         done = subprocess.run([sys.executable, "-c", BARE_PASS, str(video)], check=True,
                               capture_output=True, text=True)  # fmt: skip
         bare_s.append(time.perf_counter() - t0)
+        bare_cpu.append(_children_cpu_s() - c0)
         frames, loop = done.stdout.split()
         bare_loop_s.append(float(loop))
         out.unlink(missing_ok=True)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _children_cpu_s()
         subprocess.run(command, check=True, capture_output=True)
         compile_s.append(time.perf_counter() - t0)
+        compile_cpu.append(_children_cpu_s() - c0)
         assert out.exists()
     return {
         "task": task,
@@ -241,7 +243,19 @@ def compile_vs_bare_pass(task: str, seed: int, robots: int, repeats: int, tmp: P
         "bare_pass_process_s": bare_s,
         "bare_pass_loop_s": bare_loop_s,
         "compile_over_bare_loop_median": float(np.median(compile_s) / np.median(bare_loop_s)),
+        "compile_over_bare_process_median": float(np.median(compile_s) / np.median(bare_s)),
+        # CPU seconds (user + system) of each process and its children: on a machine shared
+        # with other jobs, wall-clock seconds say more about the others than about lfdc.
+        "compile_cpu_s": compile_cpu,
+        "bare_pass_cpu_s": bare_cpu,
+        "compile_over_bare_cpu_median": float(np.median(compile_cpu) / np.median(bare_cpu)),
     }
+
+
+def _children_cpu_s() -> float:
+    """CPU seconds of this process's finished children (and theirs, once waited for)."""
+    t = os.times()
+    return t.children_user + t.children_system
 
 
 SIM_HEAVY = {
