@@ -190,7 +190,9 @@ class Demonstrator:
         ids = [o for o, spec in self.specs.items() if spec.kind != "leader" and visible[o]]
         if target is not None and target not in ids:
             ids.append(target)
-        obstacles = [(poses[o][:2], self.specs[o].size_m * 0.71 + 0.035, True) for o in ids]
+        obstacles = [
+            (poses[o][:2], self.specs[o].size_m * 0.71 + 0.035, self.may_nudge(o)) for o in ids
+        ]
         if robot is not None:
             clear = 0.05  # two half-diagonals of a 4 cm robot, plus a margin
             for j, q in enumerate(self.world.robot_poses()[:, :2]):
@@ -202,6 +204,11 @@ class Demonstrator:
             if aim is not goal:
                 return aim
         return goal
+
+    def may_nudge(self, oid: str) -> bool:
+        """Whether a robot driving well past ``oid`` may brush it aside rather than go round
+        (yes by default: a nudged object is pushed on later anyway)."""
+        return True
 
     def detach_and_retreat(self, i: int, oid: str, back_m: float = 0.035) -> Program:
         """Back off the object (when still at it), then move away from it."""
