@@ -14,11 +14,22 @@ import math
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from lfdc.errors import OutputError
+
+if TYPE_CHECKING:
+    from lfdc.dsl.graph import TaskGraph
+    from lfdc.skills_lib.registry import SkillRegistry
+
+SkillsOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--skills", help="skill store (default: $LFDC_SKILLS, else the per-user data folder)"
+    ),
+]
 
 # numpy's generators take any non-negative integer; a negative seed is taken as its
 # 64-bit two's complement (-1 -> 2**64 - 1), the way C and numpy read a negative uint64.
@@ -112,3 +123,17 @@ def _check_parent(out: Path) -> None:
         raise OutputError(f"{out}: cannot write: {parent} is not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"{out}: cannot write: {parent} is not writable")
+
+
+def task_registry(task: TaskGraph, skills_dir: Path | None) -> SkillRegistry:
+    """The skills ``task`` is checked and run against: the apriori ones, plus the store's
+    learned ones when the task names a skill they lack or a bare name (whose newest version
+    may be stored). A task of apriori skills only never reads the store: validate stays fast."""
+    from lfdc.skills_lib.registry import default_registry
+
+    registry = default_registry()
+    if all("@" in seg.skill and seg.skill in registry for seg in task.segments):
+        return registry
+    from lfdc.skills_lib.store import SkillStore, registry_with_store
+
+    return registry_with_store(SkillStore(skills_dir))

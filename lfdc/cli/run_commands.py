@@ -11,7 +11,14 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from lfdc.cli.options import MAX_TRIALS, MAX_WORKERS, check_outputs, seed_option
+from lfdc.cli.options import (
+    MAX_TRIALS,
+    MAX_WORKERS,
+    SkillsOption,
+    check_outputs,
+    seed_option,
+    task_registry,
+)
 from lfdc.robot import MAX_ROBOTS
 
 if TYPE_CHECKING:
@@ -19,24 +26,17 @@ if TYPE_CHECKING:
     from lfdc.skills_lib.registry import SkillRegistry
 
 
-def _load_checked(task_file: Path) -> TaskGraph:
-    """The task graph of a file that passes every check (else a one-line-per-problem error)."""
+def _load_checked(task_file: Path, skills_dir: Path | None) -> TaskGraph:
+    """The task graph of a file that passes every check, its skills looked up as ``lfdc
+    validate --skills`` does (else a one-line-per-problem error)."""
     from lfdc.dsl.taskfile import load_task
     from lfdc.errors import TaskFileError
 
     doc = load_task(task_file)
-    problems = doc.problems()
+    problems = doc.problems(task_registry(doc.task, skills_dir))
     if problems:
         raise TaskFileError(problems)
     return doc.task
-
-
-SkillsOption = Annotated[
-    Path | None,
-    typer.Option(
-        "--skills", help="skill store (default: $LFDC_SKILLS, else the per-user data folder)"
-    ),
-]
 
 
 SensingOption = Annotated[
@@ -115,7 +115,7 @@ def run(
     check_outputs([task_file, scene_file], [record])
     if record is not None and record.suffix.lower() != ".mp4":
         raise LfdcError(f"{record}: the video must be an .mp4 file")
-    task = _load_checked(task_file)
+    task = _load_checked(task_file, skills_dir)
     sensing_kind, fault_kinds = _sensing_and_faults(sensing, faults)
     registry = _require_skills(task, task_file, skills_dir)
     if scene_file is not None:
@@ -200,7 +200,7 @@ def eval_(
     from lfdc.runtime.evaluate import evaluate
 
     check_outputs([task_file], [json_out])
-    task = _load_checked(task_file)
+    task = _load_checked(task_file, skills_dir)
     sensing_kind, fault_kinds = _sensing_and_faults(sensing, faults)
     registry = _require_skills(task, task_file, skills_dir)
     console = Console()

@@ -12,22 +12,48 @@ from typing import Annotated
 
 import typer
 
+from lfdc.cli.options import SkillsOption
+
 
 def validate(
     task_file: Annotated[Path, typer.Argument(help="task file to check")],
     as_json: Annotated[bool, typer.Option("--json", help="print problems as JSON")] = False,
+    skills_dir: SkillsOption = None,
 ) -> None:
-    """Check a task file: schema, references, skills, time order, and the graph."""
-    from lfdc.dsl.taskfile import validate_task_file
+    """Check a task file: schema, references, skills, time order, and the graph; say which
+    version each skill named without one resolves to."""
+    from lfdc.cli.options import task_registry
+    from lfdc.dsl.checks import bare_skill_resolutions
+    from lfdc.dsl.taskfile import load_task
     from lfdc.dsl.yamlio import Diagnostic
+    from lfdc.errors import TaskFileError
 
-    problems = validate_task_file(task_file)
+    resolved: list[tuple[str, str, str]] = []
+    try:
+        doc = load_task(task_file)
+    except TaskFileError as exc:
+        problems: list[object] = list(exc.diagnostics)
+    else:
+        registry = task_registry(doc.task, skills_dir)
+        problems = list(doc.problems(registry))
+        resolved = bare_skill_resolutions(doc.task, registry)
     if as_json:
         records = [p.as_dict() if isinstance(p, Diagnostic) else {"message": p} for p in problems]
+        resolutions = [{"segment": s, "skill": n, "resolves_to": r} for s, n, r in resolved]
         typer.echo(
-            json.dumps({"file": str(task_file), "ok": not problems, "problems": records}, indent=2)
+            json.dumps(
+                {
+                    "file": str(task_file),
+                    "ok": not problems,
+                    "problems": records,
+                    "resolved_skills": resolutions,
+                },
+                indent=2,
+            )
         )
     else:
+        for seg_id, name, ref in resolved:
+            typer.echo(f"{seg_id}: skill '{name}' resolves to {ref}")
         for problem in problems:
             typer.echo(str(problem))
         if not problems:

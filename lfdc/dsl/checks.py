@@ -19,6 +19,7 @@ from lfdc.dsl.diagnostics import Loc, Problem
 from lfdc.dsl.goals import goal_references
 from lfdc.dsl.graph import Keypoint, Segment, TaskGraph
 from lfdc.dsl.sanity import sanity_problems
+from lfdc.errors import UnknownSkillError
 from lfdc.skills_lib.registry import SkillRegistry
 from lfdc.suggest import did_you_mean
 
@@ -222,20 +223,48 @@ def _role_robot_range(task: TaskGraph, role_ids: list[str]) -> tuple[int, int | 
     return lo, hi
 
 
+def resolve_skill(ref: str, registry: SkillRegistry) -> str | None:
+    """The ``name@version`` a segment's skill means (a bare name: the newest registered
+    version), or None when the registry has no such skill."""
+    try:
+        return registry.resolve(ref)
+    except UnknownSkillError:
+        return None
+
+
+def bare_skill_resolutions(task: TaskGraph, registry: SkillRegistry) -> list[tuple[str, str, str]]:
+    """(segment id, bare name, the ``name@version`` it resolves to) for every segment that
+    names its skill without a version: ``lfdc validate`` says which version will run."""
+    found = []
+    for seg in task.segments:
+        if "@" not in seg.skill:
+            ref = resolve_skill(seg.skill, registry)
+            if ref is not None:
+                found.append((seg.id, seg.skill, ref))
+    return found
+
+
 def _skills(task: TaskGraph, registry: SkillRegistry) -> Iterator[Problem]:
     to_learn = {spec.skill: spec for spec in task.learn}
+    names_to_learn = {ref.split("@", 1)[0] for ref in to_learn}
     kinds = task.entities.ids()
     learned_segments = {name for spec in task.learn for name in spec.segments}
     for i, seg in enumerate(task.segments):
-        if seg.skill in to_learn:
+        bare = "@" not in seg.skill
+        ref = resolve_skill(seg.skill, registry)
+        if seg.skill in to_learn or (bare and ref is None and seg.skill in names_to_learn):
             if seg.id not in learned_segments:
                 yield Problem(
                     ("segments", i, "skill"),
                     f"skill '{seg.skill}' is to be learned but learn does not list segment '{seg.id}'",
                 )
             continue
-        if seg.skill not in registry:
-            hint = registry.suggestion(seg.skill)
+        if ref is None:
+            hint = (
+                did_you_mean(seg.skill, sorted({spec.name for spec in registry}))
+                if bare
+                else registry.suggestion(seg.skill)
+            )
             yield Problem(
                 ("segments", i, "skill"),
                 f"unknown skill '{seg.skill}'{hint}; add it to the library or to learn:",
@@ -244,7 +273,7 @@ def _skills(task: TaskGraph, registry: SkillRegistry) -> Iterator[Problem]:
         robots = _role_robot_range(task, seg.roles)
         if robots is None:
             continue  # already reported as an unknown role
-        spec = registry.get(seg.skill)
+        spec = registry.get(ref)
         for message in spec.signature_problems(seg.goal.type, *robots):
             yield Problem(("segments", i, "skill"), message)
         for _, name in goal_references(seg.goal):

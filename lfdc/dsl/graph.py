@@ -23,6 +23,15 @@ SkillRef = Annotated[
     str,
     Field(pattern=r"^[a-z][a-z0-9_]*@[0-9]+$", description="skill name@version, e.g. approach@1"),
 ]
+# What a segment runs: name@version, or a bare name meaning the newest version in the library
+# (``lfdc validate`` says which version that is; run and eval resolve it the same way).
+SegmentSkillRef = Annotated[
+    str,
+    Field(
+        pattern=r"^[a-z][a-z0-9_]*(@[0-9]+)?$",
+        description="skill name@version (e.g. approach@1), or a bare name for the newest version",
+    ),
+]
 # A task family's name (lfdc.sim.families); `lfdc validate` checks it is registered.
 FamilyName = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$")]
 KeypointType = Literal[
@@ -79,7 +88,7 @@ class Segment(StrictModel):
     id: Identifier
     roles: list[str] = Field(min_length=1)
     label: str = Field(description="class label C_m from the segment classifier")
-    skill: SkillRef
+    skill: SegmentSkillRef
     start: str = Field(description="keypoint id the segment starts at")
     end: str = Field(description="keypoint id the segment ends at")
     goal: Goal

@@ -190,7 +190,9 @@ class Executor:
         run.resolver = make_resolver(seg, run.robots, self.binding, run.memory)
         targets = run.resolver.resolve(view)
         if run.runner is None:
-            run.runner = SkillRunner(self.registry.make(seg.skill, limits=self.limits), seg.id)
+            run.runner = SkillRunner(
+                self.registry.make(self.registry.resolve(seg.skill), limits=self.limits), seg.id
+            )
         run.runner.start(run.robots, targets)
         run.state = SegmentState.RUNNING
 

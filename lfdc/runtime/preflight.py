@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from lfdc.dsl.checks import resolve_skill
 from lfdc.dsl.graph import TaskGraph
 from lfdc.errors import UnknownSkillError
 from lfdc.skills_lib.registry import SkillRegistry
@@ -15,16 +16,17 @@ def require_skills(task: TaskGraph, registry: SkillRegistry, task_file: str = "T
     """Refuse, before tick 0, a task whose skills are not all in ``registry``: one line naming
     the first missing skill and, for a skill to learn, the command that learns it."""
     to_learn = {spec.skill for spec in task.learn}
+    names_to_learn = {ref.split("@", 1)[0] for ref in to_learn}
     for seg in task.segments:
-        if seg.skill in registry:
-            continue
-        if seg.skill in to_learn:
+        if resolve_skill(seg.skill, registry) is not None:
+            continue  # a bare name runs the newest version, as lfdc validate reports
+        if seg.skill in to_learn or seg.skill in names_to_learn:
             name = seg.skill.split("@", 1)[0]
             raise UnlearnedSkillError(
                 f"skill '{seg.skill}' (segment '{seg.id}') is not learned yet: run "
                 f"'lfdc learn {task_file} --demos DIR --skill {name}'"
             )
-        registry.get(seg.skill)  # raises UnknownSkillError with a did-you-mean
+        registry.resolve(seg.skill)  # raises UnknownSkillError with a did-you-mean
 
 
 __all__ = ["UnlearnedSkillError", "require_skills"]

@@ -135,8 +135,8 @@ CASES: dict[str, tuple[str, str, list[str]]] = {
     ),
     "malformed_skill_ref": (
         "skill: retreat@1",
-        "skill: retreat",
-        ["35:5: segments[2].skill: String should match pattern '^[a-z][a-z0-9_]*@[0-9]+$'"],
+        "skill: retreat@v1",
+        ["35:5: segments[2].skill: String should match pattern '^[a-z][a-z0-9_]*(@[0-9]+)?$'"],
     ),
     "skill_wrong_goal": (
         "skill: retreat@1",

@@ -32,11 +32,11 @@ segments:
   - id: s_retreat
     roles: [pusher]
     label: retreat
-    skill: retreat
+    skill: retreat@v1
     start: k1
     end: k2
     goal: {type: clearance, reference: box, distance_m: 0.1}
 edges:
   - {source: s_approach, target: s_contact}
   - {source: s_contact, target: s_retreat}
-# expect: 35:5: segments[2].skill: String should match pattern '^[a-z][a-z0-9_]*@[0-9]+$'
+# expect: 35:5: segments[2].skill: String should match pattern '^[a-z][a-z0-9_]*(@[0-9]+)?$'
