@@ -205,9 +205,11 @@ class ObjectPoseResolver(GoalResolver):
             "object_goal_theta": theta,
             "object_size_m": view.objects[oid].size_m,
             "position_tolerance_m": self.goal.position_tolerance_m,
-            "rotation_tolerance_rad": getattr(self.goal, "rotation_tolerance_rad", None),
             "table_size": view.table_size,
         }
+        rotation_tolerance = getattr(self.goal, "rotation_tolerance_rad", None)
+        if rotation_tolerance is not None:  # a zone_by_attribute goal has none: skills' default
+            params["rotation_tolerance_rad"] = rotation_tolerance
         self.targets = {
             r: SkillTarget(
                 position=np.asarray(view.robot_poses[r][:2], dtype=float),

@@ -212,6 +212,8 @@ def default_registry() -> SkillRegistry:
 
 
 LEARNED_ENTRY_POINT = "lfdc.skills_lib.learned.skill:LearnedSkill"
+# Goals that the runtime resolves to an object pose (lfdc.runtime.contact_goals).
+ZONE_GOALS_AS_POSES = frozenset({"zone_by_attribute"})
 # The segment classifiers shipped in the package (lfdc.compiler.classifier reads them here).
 SHIPPED_CLASSIFIERS = Path(__file__).resolve().parent / "classifiers"
 CLASSIFIER_MODEL_FILE = "tree.pkl"  # lfdc.compiler.classifier.MODEL_FILE
@@ -295,12 +297,17 @@ def shipped_skills() -> list[StoredSkill]:
 def learned_spec(skill: StoredSkill) -> SkillSpec:
     """The registry entry for a stored learned skill; :meth:`SkillRegistry.make` builds it."""
     sig = skill.manifest.signature
+    goal_types = set(sig.goal_types)
+    if "object_pose" in goal_types:
+        # A zone_by_attribute goal resolves to an object pose (the centre of the zone of the
+        # object's colour), so a skill that pushes an object to a pose sorts it too.
+        goal_types |= ZONE_GOALS_AS_POSES
     return SkillSpec(
         name=skill.name,
         version=skill.version,
         kind="learned",
         entry_point=LEARNED_ENTRY_POINT,
-        goal_types=frozenset(sig.goal_types),
+        goal_types=frozenset(goal_types),
         robots_min=sig.robots_min,
         robots_max=sig.robots_max,
         entity_kinds=frozenset(sig.entity_kinds) if sig.entity_kinds is not None else None,
