@@ -45,12 +45,16 @@ def _cycles(segs: list[RobotSegment]) -> list[list[RobotSegment]]:
     return out
 
 
-def library_skill(label: str, registry: SkillRegistry) -> str:
-    """The skill a label runs: the newest in the library under that name (a stored transport
-    skill serves every task that pushes), or version 1, to be learned, when there is none."""
-    if any(spec.name == label for spec in registry):
-        return registry.latest(label).id
-    return f"{label}@1"
+def library_skill(label: str, registry: SkillRegistry, goal_type: str, robots: int) -> str:
+    """The skill a label runs: the newest in the library under that name that takes this goal
+    with this many robots (a stored transport skill serves every task that pushes as it
+    does); else the next version, to be learned (a stored two-robot transport does not push
+    an object one robot pushed alone)."""
+    versions = [spec for spec in registry if spec.name == label]
+    for spec in reversed(versions):
+        if not spec.signature_problems(goal_type, robots, robots):
+            return spec.id
+    return f"{label}@{versions[-1].version + 1 if versions else 1}"
 
 
 def infer_contact(
@@ -142,7 +146,6 @@ def infer_contact(
                     if twin is not None:
                         frames = [min(frames[0], twin.start), max(frames[1], twin.end)]
                 label = s.label
-                skill = library_skill(label, registry)
                 if label == "approach":
                     goal = goals.ContactGoal(
                         object=obj,
@@ -196,6 +199,7 @@ def infer_contact(
                         reference=obj, distance_m=rounded(max(0.05, s.feature("gap_end_m")), 0.005)
                     )
                     text = f"withdraw from {obj}"
+                skill = library_skill(label, registry, goal.type, len(members))
                 suffix = f"_{obj}" if len(b.names.objects) > 1 else ""
                 sid = f"s_{label}{suffix}" + (f"_{role}" if len(leaders) > 1 else "")
                 if sid in comments:  # the robot came back to this object for another go
