@@ -184,6 +184,29 @@ def _sensing(d: dict[str, Any]) -> str:
     )
 
 
+def _demonstrators(d: dict[str, Any]) -> str:
+    return "; ".join(
+        f"{f['family']} {f['successes']}/{f['runs']} ({_pct(f['success_rate'])}) on unseen seeds "
+        f"{f['seeds']}" + (f", target {_pct(f['target'])}" if f.get("target") else "")
+        for f in d["families"]
+    )
+
+
+def _sorting(d: dict[str, Any]) -> str:
+    parts = []
+    for case in d["cases"]:
+        if case["ran"]:
+            parts.append(
+                f"{case['task']}: {case['successes']}/{case['trials']} ({_pct(case['success_rate'])})"
+            )
+        else:
+            parts.append(f"{case['task']}: not run ({case['reason']})")
+    skill = d["transport_skill"]
+    return "; ".join(parts) + (
+        f"; with {skill['ref']} ({skill['description']}); store unchanged: {d['store_unchanged']}"
+    )
+
+
 SUMMARIES: tuple[tuple[str, str, Callable[[dict[str, Any]], str]], ...] = (
     ("behaviour tasks from one 3-robot demo (`bench_behaviour`)", "behaviour.json", _behaviour),
     ("naive-SAC baseline as first written (`bench_baseline`)", "baseline.json", _baseline),
@@ -197,6 +220,8 @@ SUMMARIES: tuple[tuple[str, str, Callable[[dict[str, Any]], str]], ...] = (
     ("speeds (`lfdc bench perf`)", "perf.json", _perf),
     ("bad inputs through every reading command (`bench_fuzz`)", "fuzz.json", _fuzz),
     ("closed-loop sensing, default effects (`bench_sensing`)", "sensing.json", _sensing),
+    ("scripted demonstrators (`bench_demonstrators`)", "demonstrators.json", _demonstrators),
+    ("colour sorting, no training (`bench_sorting`)", "sorting.json", _sorting),
 )
 
 

@@ -20,6 +20,8 @@ ORDER = [
     "executor",
     "compiler",
     "behaviour",
+    "demonstrators",
+    "sorting",
     "baseline",
     "fuzz",
 ]

@@ -1,0 +1,187 @@
+"""Colour sorting from the stored transport skill, with no training: 30 randomised trials
+(writes bench/results/sorting.json).
+
+Issue 20's target: at least 90 % of 30 trials sort all four objects (other colour orders,
+positions and zone places than the demo), the task compiled from a colour-sorting demo never
+used in development, and the skill store byte-identical before and after (nothing trained).
+
+Steps: hash the store; record the demo (``--demo-seed``) and compile it against the store
+(``lfdc compile --skills``); if the compiled task still lists a skill to learn, no stored
+skill fits its pushes and the trials are not run (the results say which and why); else run
+the trials (``lfdc eval``'s randomised scenes, ``--seed`` + i). ``--task FILE`` also runs a
+given task file (e.g. examples/colour_sorting.yaml, two pushers per object) on the same
+trial scenes. Hash the store again.
+
+Without ``--skills`` a transport skill is stored first in a fresh store: the pushing prior
+with an untrained residual (50 environment steps, no gradient step), the policy the runtime
+tests use; the results record which skill and what budget.
+
+Run: ``python bench/bench_sorting.py [--skills DIR] [--task FILE] [--trials 30]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from machine import provenance
+
+from lfdc.dsl.checks import resolve_skill
+from lfdc.dsl.graph import TaskGraph
+from lfdc.dsl.taskfile import load_task
+from lfdc.runtime.evaluate import SEED_DERIVATION, evaluate
+from lfdc.skills_lib.registry import SkillRegistry
+from lfdc.skills_lib.store import SkillStore, registry_with_store
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = Path(__file__).parent / "results" / "sorting.json"
+TARGET = 0.90  # issue 20; the paper reports 88 % (Table II) and 77 % (its text)
+# Colour-sorting demo seeds used while developing: 0-11 (tests), 61000-61019, 62000-62039,
+# 63000-63079 (bench_demonstrators), 64000 (a compile check).
+DEMO_SEED = 65000
+TRIAL_SEED = 65100
+
+
+def store_digest(root: Path) -> str:
+    """One sha256 over every file's path and bytes under ``root``."""
+    digest = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.is_file()):
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
+def prior_transport_store(root: Path) -> SkillStore:
+    """A fresh store holding transport@1: the pushing prior with an untrained residual."""
+    from lfdc.skills_lib.learned.config import LearnConfig
+    from lfdc.skills_lib.learned.learn import train
+    from lfdc.skills_lib.learned.skill_folder import store_skill
+    from lfdc.skills_lib.learned.spec import contact_spec, learn_entries
+
+    config = LearnConfig(
+        reward="ik", vec="dummy", n_envs=1, learning_starts=10_000, max_steps=50,
+        eval_scenes=1, checkpoint_every_s=3600.0, select_scenes=0, budget_s=600.0,
+    )  # fmt: skip
+    task = load_task(ROOT / "examples" / "object_transport.yaml").task
+    result = train(contact_spec(task, learn_entries(task)[0]), replace(config), root / ".runs")
+    store = SkillStore(root / "store", shipped=False)
+    store_skill(result, store, "transport", 1)
+    return store
+
+
+def compile_demo(seed: int, folder: Path, registry: SkillRegistry) -> TaskGraph:
+    from lfdc.compiler.compile import compile_video
+    from lfdc.sim.demonstrators.record import record_demo
+
+    video = record_demo("colour_sorting", seed, None, folder / "colour_sorting.mp4")
+    result = compile_video(video, registry=registry)
+    result.save(folder / "colour_sorting.yaml")
+    return result.task
+
+
+def run_case(
+    name: str, task: TaskGraph, registry: SkillRegistry, args: argparse.Namespace
+) -> dict[str, object]:
+    """The trials of one task file, or why they cannot run without training."""
+    skills = sorted({s.skill for s in task.segments if s.label == "transport"})
+    resolved = sorted({str(resolve_skill(s, registry)) for s in skills})
+    row: dict[str, object] = {"task": name, "transport_skills": skills, "resolved": resolved}
+    roles = {r.id: (r.robots.min, r.robots.max) for r in task.entities.roles}
+    row["roles"] = roles
+    to_learn = [e.skill for e in task.learn if resolve_skill(e.skill, registry) is None]
+    if to_learn:
+        row.update(
+            ran=False,
+            reason="the task lists skills to learn ("
+            + ", ".join(to_learn)
+            + "): no stored transport skill takes its pushes (roles "
+            + ", ".join(f"{r} {lo}-{hi} robots" for r, (lo, hi) in roles.items())
+            + "), and running it would need training",
+        )
+        print(f"{name}: not run: {row['reason']}")
+        return row
+    report = evaluate(
+        task, trials=args.trials, seed=args.seed, workers=args.workers, registry=registry
+    )
+    failures = [
+        {"scene_seed": t.scene_seed, "outcome": t.outcome, "reason": t.reason}
+        for t in report.trials
+        if t.outcome != "success"
+    ]
+    row.update(
+        ran=True,
+        trials=args.trials,
+        seed=args.seed,
+        successes=report.successes,
+        success_rate=round(report.success_rate, 4),
+        target=TARGET,
+        met=report.success_rate >= TARGET,
+        mean_sim_time_s=round(sum(t.sim_time_s for t in report.trials) / args.trials, 2),
+        wall_s=round(report.wall_s, 1),
+        failures=failures,
+    )
+    print(
+        f"{name}: {report.successes}/{args.trials} ({report.success_rate:.1%}) in {report.wall_s:.0f} s"
+    )
+    for f in failures:
+        print(f"    seed {f['scene_seed']}: {f['reason']}")
+    return row
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--skills", type=Path, default=None, help="store with a transport skill")
+    parser.add_argument("--task", type=Path, action="append", default=[])
+    parser.add_argument("--trials", type=int, default=30)
+    parser.add_argument("--seed", type=int, default=TRIAL_SEED)
+    parser.add_argument("--demo-seed", type=int, default=DEMO_SEED)
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--out", type=Path, default=OUT)
+    args = parser.parse_args(argv)
+    work = Path(tempfile.mkdtemp(prefix="lfdc_sorting_"))
+    started = time.perf_counter()
+    store = SkillStore(args.skills) if args.skills else prior_transport_store(work)
+    before = store_digest(store.root)
+    registry = registry_with_store(store)
+    transport = store.get("transport")
+    skill = {
+        "ref": transport.ref,
+        "store": "--skills " + str(args.skills) if args.skills else "fresh, built by this run",
+        "description": transport.manifest.description,
+        "robots": [
+            transport.manifest.signature.robots_min,
+            transport.manifest.signature.robots_max,
+        ],
+        "learn_config": transport.manifest.details.get("learn_config"),
+        "metrics": transport.manifest.metrics,
+    }
+    cases = [run_case(f"compiled from colour-sorting demo seed {args.demo_seed}",
+                      compile_demo(args.demo_seed, work, registry), registry, args)]  # fmt: skip
+    for path in args.task:
+        cases.append(run_case(str(path), load_task(path).task, registry, args))
+    after = store_digest(store.root)
+    results = {
+        **provenance(),
+        "seed_derivation": SEED_DERIVATION,
+        "transport_skill": skill,
+        "store_sha256_before": before,
+        "store_sha256_after": after,
+        "store_unchanged": before == after,
+        "cases": cases,
+        "wall_s": round(time.perf_counter() - started, 1),
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(results, indent=2, default=str) + "\n")
+    print(f"store unchanged: {before == after}; wrote {args.out}")
+    return 0 if before == after and all(c.get("met") for c in cases) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
