@@ -345,7 +345,9 @@ def test_registry_with_store_adds_learned_skills(store: SkillStore, tmp_path: Pa
     spec = registry.get("transport@1")
     assert spec.kind == "learned" and spec.entry_point == LEARNED_ENTRY_POINT
     assert spec.metadata["path"] == str(stored.path)
-    assert spec.goal_types == {"object_pose"} and (spec.robots_min, spec.robots_max) == (2, 2)
+    # A zone_by_attribute goal resolves to an object pose: a pose skill takes it too.
+    assert spec.goal_types == {"object_pose", "zone_by_attribute"}
+    assert (spec.robots_min, spec.robots_max) == (2, 2)
     assert spec.signature_problems("object_pose", 2, 2) == []
     assert "approach@1" in registry and "segment_skills@7" not in registry
     assert registry.latest("transport").id == "transport@1"
