@@ -72,11 +72,14 @@ def _sensing_and_faults(sensing: str, faults: str | None) -> tuple[str, tuple[st
 def _require_skills(task: TaskGraph, task_file: Path, skills_dir: Path | None) -> SkillRegistry:
     """The apriori skills and the store's learned ones, holding every skill the task runs:
     else one line naming the missing one, before any work."""
+    from lfdc.dsl.checks import bare_skill_resolutions
     from lfdc.runtime.preflight import require_skills
     from lfdc.skills_lib.store import SkillStore, registry_with_store
 
     registry = registry_with_store(SkillStore(skills_dir))
     require_skills(task, registry, str(task_file))
+    for seg_id, name, ref in bare_skill_resolutions(task, registry):  # as lfdc validate says
+        typer.echo(f"{seg_id}: skill '{name}' resolves to {ref}", err=True)
     return registry
 
 

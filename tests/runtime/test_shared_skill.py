@@ -105,3 +105,22 @@ def test_one_learned_skill_runs_in_a_transport_and_a_sorting_task(store: SkillSt
     assert states["s_transport_1"] == "done", (result.reason, states)
     assert ran["transport"] == ran["sorting"] == {str(store.root / "transport@1")}
     assert store_digest(store.root) == before  # nothing was trained or written
+
+
+def test_lfdc_run_says_which_version_a_bare_name_runs(store: SkillStore, tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    task_file = tmp_path / "transport.yaml"
+    task_file.write_text(
+        without_learn(EXAMPLES / "object_transport.yaml", "transport@1", "transport")
+    )
+    before = store_digest(store.root)
+    proc = subprocess.run(
+        [sys.executable, "-m", "lfdc", "run", str(task_file), "--seed", "3", "--quiet",
+         "--sensing", "state", "--skills", str(store.root)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "s_transport: skill 'transport' resolves to transport@1" in proc.stderr
+    assert store_digest(store.root) == before
