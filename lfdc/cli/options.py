@@ -59,6 +59,17 @@ def seed_option(
     return typer.Option("--seed", help=help, callback=fold)
 
 
+def ray_option() -> Any:
+    """``--ray auto|ADDRESS`` (else ``$LFDC_RAY``): run the command's jobs on a Ray cluster."""
+    return typer.Option(
+        "--ray",
+        metavar="auto|ADDRESS",
+        envvar="LFDC_RAY",
+        show_envvar=True,
+        help="run on a Ray cluster: auto (this machine's `ray start`) or host:port",
+    )
+
+
 def bounded_float(lo: float, hi: float) -> Callable[[typer.CallbackParam, float], float]:
     """A callback refusing NaN, infinities and values outside [lo, hi] as a usage error."""
 

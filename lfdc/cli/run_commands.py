@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from lfdc.cli.options import MAX_TRIALS, MAX_WORKERS, check_outputs, seed_option
+from lfdc.cli.options import MAX_TRIALS, MAX_WORKERS, check_outputs, ray_option, seed_option
 from lfdc.robot import MAX_ROBOTS
 
 if TYPE_CHECKING:
@@ -191,18 +191,22 @@ def eval_(
     sensing: SensingOption = "camera",
     faults: FaultsOption = None,
     variants: VariantsOption = False,
+    ray: Annotated[str | None, ray_option()] = None,
 ) -> None:
     """Run TASK on many random scenes of its family, in parallel, and report the success rate."""
     from rich.console import Console
     from rich.progress import Progress
     from rich.table import Table
 
+    from lfdc.runtime.backend import backend_from_options, connect_backend
     from lfdc.runtime.evaluate import evaluate
 
     check_outputs([task_file], [json_out])
+    backend = backend_from_options(ray, workers)
     task = _load_checked(task_file)
     sensing_kind, fault_kinds = _sensing_and_faults(sensing, faults)
     registry = _require_skills(task, task_file, skills_dir)
+    connect_backend(backend)
     console = Console()
     with Progress(console=Console(stderr=True), transient=True) as bar:
         job = bar.add_task(f"{task.task}: trials", total=trials)
@@ -211,7 +215,7 @@ def eval_(
             trials=trials,
             seed=seed,
             robots=robots,
-            workers=workers,
+            backend=backend,
             task_file=str(task_file),
             on_result=lambda _: bar.advance(job),
             registry=registry,
@@ -229,9 +233,12 @@ def eval_(
             f"{t.sim_time_s:.1f}", t.reason,
         )  # fmt: skip
     console.print(table)
+    where = "a Ray cluster of " if backend.kind == "ray" else ""
+    rerun = report.extra.get("retried_jobs", 0)
     console.print(
         f"success rate {report.success_rate:.1%} ({report.successes}/{trials}), "
-        f"{report.wall_s:.1f} s on {report.workers} worker(s)"
+        f"{report.wall_s:.1f} s on {where}{report.workers} worker(s)"
+        + (f"; {rerun} trial(s) rerun after a worker was lost" if rerun else "")
     )
     if json_out is not None:
         report.save(json_out)

@@ -6,8 +6,9 @@ intruder scenes); the scene seed alone decides the trial (the simulator, the cam
 the planners are deterministic, faults are drawn from it), so any trial can be re-run
 alone with ``lfdc run task.yaml --seed s+i`` and the same ``--sensing``, ``--faults`` and
 ``--variants``.
-Trials run in worker processes (``ProcessPoolExecutor``), one per core by default;
-results are sorted by trial index, so the report does not depend on the worker count.
+Trials run through :mod:`lfdc.runtime.backend`: worker processes, one per core by default,
+or a Ray cluster; results are sorted by trial index, so the report does not depend on where
+or on how many workers they ran.
 """
 
 from __future__ import annotations
@@ -16,17 +17,18 @@ import json
 import os
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from lfdc.dsl.graph import TaskGraph
 from lfdc.files import atomic_write_text
+from lfdc.runtime.backend import Backend, run_jobs
 from lfdc.runtime.camera_sensing import SensingKind
 from lfdc.runtime.trial import TrialResult, run_trial, task_family
 from lfdc.sim.generate import evaluation_scene
 from lfdc.sim.scene import FaultKind
+from lfdc.skills_lib.portable import pack_registry, unpack_registry
 from lfdc.skills_lib.registry import SkillRegistry
 
 SEED_DERIVATION = (
@@ -86,23 +88,33 @@ class EvalReport:
         return Path(path)
 
 
-def _one(
+def trial_job(
     task: TaskGraph,
     family: str,
+    robots: int | None,
+    registry: SkillRegistry | None,
+    sensing: SensingKind,
+    faults: tuple[FaultKind, ...],
+    variants: bool,
     seed: int,
     index: int,
-    robots: int | None,
-    registry: SkillRegistry | None = None,
-    sensing: SensingKind = "camera",
-    faults: tuple[FaultKind, ...] = (),
-    variants: bool = False,
 ) -> TrialResult:
+    """Trial ``index`` of an evaluation with ``seed``: one job of :func:`run_jobs` (the
+    arguments before ``seed`` are shared by every trial)."""
     scene_seed = trial_seed(seed, index)
+    registry = unpack_registry(registry)
     try:
         scene = evaluation_scene(family, scene_seed, robots, variants=variants)
     except Exception as exc:  # a scene that cannot be generated is this trial's error
         return TrialResult(index, scene_seed, robots or 0, "error", f"scene: {exc}", 0.0, 0.0)
     return run_trial(task, scene, index=index, registry=registry, sensing=sensing, faults=faults)
+
+
+def portable(task: TaskGraph, registry: SkillRegistry | None, backend: Backend) -> Any:
+    """The registry as it travels: on a cluster, with the task's learned skills' files."""
+    if registry is None or backend.kind == "pool":
+        return registry
+    return pack_registry(registry, [seg.skill for seg in task.segments])
 
 
 def evaluate(
@@ -118,43 +130,36 @@ def evaluate(
     sensing: SensingKind = "camera",
     faults: tuple[FaultKind, ...] = (),
     variants: bool = False,
+    backend: Backend | None = None,
 ) -> EvalReport:
     """Run ``trials`` randomised trials of ``task`` on scenes of its family, acting on
     ``sensing`` and with ``faults`` drawn per trial from its scene seed; ``variants`` adds
-    the family's harder evaluation scenes (a moving intruder in half the intruder scenes)."""
+    the family's harder evaluation scenes (a moving intruder in half the intruder scenes).
+    ``backend`` says where they run (default: a pool of ``workers`` processes)."""
+    backend = backend or Backend(workers=workers)
     family = task_family(task).name
-    n_workers = max(1, min(workers or os.cpu_count() or 1, trials))
     t0 = time.perf_counter()
-    results: list[TrialResult] = []
-    if n_workers == 1:
-        for i in range(trials):
-            results.append(_one(task, family, seed, i, robots, registry, sensing, faults, variants))
-            if on_result is not None:
-                on_result(results[-1])
-    else:
-        with ProcessPoolExecutor(max_workers=n_workers) as pool:
-            futures = [
-                pool.submit(
-                    _one, task, family, seed, i, robots, registry, sensing, faults, variants
-                )
-                for i in range(trials)
-            ]
-            for future in as_completed(futures):
-                results.append(future.result())
-                if on_result is not None:
-                    on_result(results[-1])
-    results.sort(key=lambda t: t.index)
+    shared = (task, family, robots, portable(task, registry, backend), sensing, faults, variants)
+    outcome = run_jobs(
+        trial_job,
+        [(seed, i) for i in range(trials)],
+        shared=shared,
+        backend=backend,
+        on_result=None if on_result is None else lambda _i, r: on_result(r),
+    )
+    where = outcome.to_json()
+    del where["workers"]
     return EvalReport(
         task=task.task,
         family=family,
         seed=seed,
         robots=robots,
-        trials=results,
+        trials=outcome.results,
         wall_s=time.perf_counter() - t0,
-        workers=n_workers,
+        workers=outcome.workers,
         task_file=task_file,
-        extra={"sensing": sensing, "faults": list(faults), "variants": variants},
+        extra={"sensing": sensing, "faults": list(faults), "variants": variants, **where},
     )
 
 
-__all__ = ["SEED_DERIVATION", "EvalReport", "evaluate", "trial_seed"]
+__all__ = ["SEED_DERIVATION", "EvalReport", "evaluate", "trial_job", "trial_seed"]

@@ -1,0 +1,141 @@
+""":func:`lfdc.runtime.backend.run_jobs` on a Ray cluster (the optional ``lfdc[ray]`` extra).
+
+Each job is one Ray task. The arguments every job shares go into the object store once
+(``ray.put``), and this process's own ``lfdc`` package travels with the run
+(``runtime_env`` ``py_modules``), so a node runs the very code that made the pool's results
+and needs no copy of the task files or skills. A task whose worker dies is rerun elsewhere
+(``max_retries``), and each result carries its attempt number, so the results say how many
+were rerun. Ctrl-C (or any error) cancels every task not yet done.
+"""
+
+from __future__ import annotations
+
+import logging
+import socket
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, TypeVar
+
+import lfdc
+from lfdc.errors import LfdcError
+from lfdc.runtime.backend import Backend, ClusterError, JobsOutcome
+
+R = TypeVar("R")
+LFDC_PACKAGE = Path(lfdc.__file__).resolve().parent
+INSTALL_HINT = "install it with: pip install 'lfdc[ray]'"
+# Seconds to wait for a cluster's port to answer before saying it cannot be reached (Ray's
+# own connect retries for minutes).
+REACH_TIMEOUT_S = 5.0
+# Seconds between progress checks while no job has finished (keeps Ctrl-C responsive).
+WAIT_S = 0.5
+
+
+def _ray() -> Any:
+    try:
+        import ray
+    except ImportError:
+        raise ClusterError(f"--ray: Ray is not installed; {INSTALL_HINT}") from None
+    return ray
+
+
+def connect(address: str) -> Any:
+    """The ``ray`` module, connected to the cluster at ``address`` (``auto``: the one this
+    machine's ``ray start`` made); a second call in one process reuses the connection."""
+    ray = _ray()
+    if ray.is_initialized():
+        return ray
+    if address != "auto":
+        _check_reachable(address)
+    try:
+        ray.init(
+            address=address,
+            runtime_env={"py_modules": [str(LFDC_PACKAGE)], "excludes": ["__pycache__"]},
+            logging_level=logging.ERROR,
+            log_to_driver=False,
+        )
+    except (ConnectionError, ValueError, RuntimeError, TimeoutError) as exc:
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise ClusterError(f"--ray {address}: cannot reach a Ray cluster: {first}") from None
+    return ray
+
+
+def _check_reachable(address: str) -> None:
+    host, sep, port = address.rpartition(":")
+    if not sep or not port.isdigit():
+        raise ClusterError(f"--ray {address}: not auto or host:port")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=REACH_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ClusterError(
+            f"--ray {address}: cannot reach a Ray cluster there ({exc.strerror or exc}); "
+            "start one with `ray start --head`"
+        ) from None
+
+
+def _attempt() -> int:
+    """This task's attempt (0: first run; more: a rerun after its worker was lost)."""
+    import ray
+
+    # Ray keeps the count per task; the public runtime context does not expose it (2.61).
+    return int(ray._private.worker.global_worker.core_worker.get_current_task_attempt_number())
+
+
+def lfdc_job(fn: Callable[..., R], shared: tuple[Any, ...], job: tuple[Any, ...]) -> tuple[int, R]:
+    return _attempt(), fn(*shared, *job)
+
+
+def run_on_ray(
+    fn: Callable[..., R],
+    jobs: Sequence[tuple[Any, ...]],
+    *,
+    shared: tuple[Any, ...],
+    backend: Backend,
+    on_result: Callable[[int, R], None] | None,
+) -> JobsOutcome[R]:
+    """Every job as a Ray task on ``backend.ray_address``; results in job order."""
+    assert backend.ray_address is not None
+    ray = connect(backend.ray_address)
+    cpus = int(ray.cluster_resources().get("CPU", 0))
+    task = ray.remote(lfdc_job).options(
+        num_cpus=backend.cpus_per_job, max_retries=backend.max_retries, retry_exceptions=False
+    )
+    shared_ref = ray.put(shared)
+    refs = [task.remote(fn, shared_ref, job) for i, job in enumerate(jobs)]
+    index = {ref: i for i, ref in enumerate(refs)}
+    results: dict[int, R] = {}
+    rerun = 0
+    pending = list(refs)
+    try:
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1, timeout=WAIT_S)
+            for ref in done:
+                attempt, results[index[ref]] = _get(ray, ref, backend)
+                rerun += attempt > 0
+                if on_result is not None:
+                    on_result(index[ref], results[index[ref]])
+    except BaseException:
+        for ref in pending:
+            ray.cancel(ref, force=True)  # Ctrl-C or a failed job: no task keeps running
+        raise
+    return JobsOutcome(
+        [results[i] for i in range(len(jobs))], "ray", cpus, rerun, backend.ray_address
+    )
+
+
+def _get(ray: Any, ref: Any, backend: Backend) -> Any:
+    """A task's result; its own error as raised in the job, a lost one as one line."""
+    try:
+        return ray.get(ref)
+    except ray.exceptions.RayTaskError as exc:
+        cause = exc.cause
+        if isinstance(cause, LfdcError):
+            raise cause from None
+        raise
+    except ray.exceptions.RayError as exc:
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise ClusterError(
+            f"a job was lost {backend.max_retries + 1} times on the cluster: {first}"
+        ) from None
+
+
+__all__ = ["connect", "run_on_ray"]
