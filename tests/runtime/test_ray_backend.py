@@ -1,0 +1,202 @@
+"""``lfdc eval --ray`` on a real local Ray cluster: the pool's results bit for bit, a lost
+worker's trials rerun, Ctrl-C cancelling every task, and one clear line without Ray."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from lfdc.runtime.backend import Backend, backend_from_options, run_jobs
+
+ROOT = Path(__file__).resolve().parents[2]
+TASK = str(ROOT / "examples" / "intruder_attack.yaml")
+# What may differ between two runs of the same trials: where and how long they ran.
+PLACE_AND_TIME = ("wall_s", "workers", "backend", "ray_address", "retried_jobs")
+
+
+def lfdc(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "lfdc", *args],
+        capture_output=True, text=True, cwd=ROOT, env=env, timeout=300,
+    )  # fmt: skip
+
+
+def results(path: Path) -> dict[str, Any]:
+    """An eval JSON without its places and wall times."""
+    data = json.loads(path.read_text())
+    for key in PLACE_AND_TIME:
+        data.pop(key, None)
+    data["trials"] = [{k: v for k, v in t.items() if k != "wall_s"} for t in data["trials"]]
+    return data
+
+
+@pytest.fixture(scope="module")
+def pool_json(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """12 state-sensing trials from seed 5 on the local pool: what every cluster run matches."""
+    out = tmp_path_factory.mktemp("pool") / "pool.json"
+    proc = lfdc("eval", TASK, "--trials", "12", "--seed", "5", "--sensing", "state", "--json",
+                str(out), "--workers", "2")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(out.read_text())["backend"] == "pool"
+    return out
+
+
+def test_ray_without_ray_installed_is_one_line_and_exit_1() -> None:
+    code = (
+        "import sys; sys.modules['ray'] = None; from lfdc.cli import main; "
+        f"sys.argv = ['lfdc', 'eval', {TASK!r}, '--ray', 'auto']; main()"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 1
+    assert proc.stderr.strip().splitlines() == [
+        "error: --ray: Ray is not installed; install it with: pip install 'lfdc[ray]'"
+    ]
+
+
+def test_the_pool_never_imports_ray() -> None:
+    code = (
+        "import sys; from lfdc.dsl.taskfile import load_task; "
+        "from lfdc.runtime.evaluate import evaluate; import lfdc.cli; "
+        f"r = evaluate(load_task({TASK!r}).task, trials=2, sensing='state', workers=2); "
+        "assert r.success_rate == 1.0; assert 'ray' not in sys.modules, 'ray imported'"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_an_unreachable_cluster_is_one_line_and_exit_1() -> None:
+    import socket
+
+    with socket.socket() as s:  # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = lfdc("eval", TASK, "--trials", "2", "--ray", f"127.0.0.1:{port}")
+    assert proc.returncode == 1
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "cannot reach a Ray cluster" in lines[0], proc.stderr
+
+
+def test_the_environment_names_the_cluster_and_an_empty_value_means_the_pool(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setenv("LFDC_RAY", "10.1.2.3:6379")
+    assert backend_from_options(None).ray_address == "10.1.2.3:6379"
+    assert backend_from_options("auto").ray_address == "auto"
+    monkeypatch.setenv("LFDC_RAY", "")
+    assert backend_from_options(None).kind == "pool"
+
+
+def test_eval_on_a_ray_cluster_matches_the_pool_bit_for_bit(
+    ray_cluster: dict[str, str], pool_json: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "ray.json"
+    proc = lfdc("eval", TASK, "--trials", "12", "--seed", "5", "--sensing", "state", "--json",
+                str(out), "--ray", ray_cluster["address"])  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(out.read_text())
+    assert (data["backend"], data["workers"], data["retried_jobs"]) == ("ray", 2, 0)
+    assert results(out) == results(pool_json)
+
+
+def _cluster_job_pids(ray_pid: int) -> list[int]:
+    """Worker processes of this cluster (descendants of its `ray start`) running a job."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            title = (entry / "cmdline").read_bytes().split(b"\0")[0]
+            if not title.startswith(b"ray::lfdc_job"):
+                continue
+            pid = int(entry.name)
+            while pid > 1 and pid != ray_pid:
+                stat = Path(f"/proc/{pid}/stat").read_text()
+                pid = int(stat.rpartition(")")[2].split()[1])
+        except (OSError, ValueError, IndexError):
+            continue
+        if pid == ray_pid:
+            found.append(int(entry.name))
+    return found
+
+
+def test_a_worker_killed_mid_run_has_its_trials_rerun_elsewhere(
+    ray_cluster: dict[str, str], pool_json: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "ray.json"
+    env = {**os.environ, "LFDC_RAY": ray_cluster["address"]}  # the variable instead of --ray
+    run = subprocess.Popen(
+        [sys.executable, "-m", "lfdc", "eval", TASK, "--trials", "12", "--seed", "5",
+         "--sensing", "state", "--json", str(out)],
+        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    killed = None
+    while killed is None and run.poll() is None and time.monotonic() < deadline:
+        pids = _cluster_job_pids(int(ray_cluster["ray_pid"]))
+        if pids:
+            os.kill(pids[0], signal.SIGKILL)
+            killed = pids[0]
+        time.sleep(0.05)
+    stdout, stderr = run.communicate(timeout=300)
+    assert killed is not None, "no worker was seen running a trial"
+    assert run.returncode == 0, stderr
+    data = json.loads(out.read_text())
+    assert data["retried_jobs"] >= 1
+    assert "rerun after a worker was lost" in stdout
+    assert results(out) == results(pool_json)  # every trial, each as the pool ran it
+
+
+def _shared(task: Any, sensing: str) -> tuple[Any, ...]:
+    """``trial_job``'s shared arguments: 3 robots, no skills store, no faults or variants."""
+    return (task, "intruder_attack", 3, None, sensing, (), False)
+
+
+def test_an_interrupt_cancels_every_remote_task(ray_cluster: dict[str, str]) -> None:
+    import ray
+
+    from lfdc.dsl.taskfile import load_task
+    from lfdc.runtime.evaluate import trial_job
+
+    task = load_task(TASK).task
+
+    def interrupt(_index: int, _result: object) -> None:
+        raise KeyboardInterrupt
+
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_jobs(trial_job, [(0, i) for i in range(16)], shared=_shared(task, "camera"),
+                     backend=Backend(ray_address=ray_cluster["address"]),
+                     on_result=interrupt)  # fmt: skip
+        # 15 camera trials of a second or more were left on 2 CPUs: only cancelling frees them.
+        deadline = time.monotonic() + 5.0
+        while ray.available_resources().get("CPU", 0) < 2 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert ray.available_resources().get("CPU", 0) == 2
+    finally:
+        ray.shutdown()
+
+
+@pytest.mark.slow
+def test_a_user_error_in_a_remote_job_arrives_as_itself(ray_cluster: dict[str, str]) -> None:
+    import ray
+
+    from lfdc.dsl.taskfile import load_task
+    from lfdc.errors import LfdcError
+    from lfdc.runtime.evaluate import trial_job
+
+    no_family = load_task(TASK).task.model_copy(update={"family": None})
+    try:
+        with pytest.raises(LfdcError, match="has no 'family'") as caught:
+            run_jobs(trial_job, [(0, 0)], shared=_shared(no_family, "state"),
+                     backend=Backend(ray_address=ray_cluster["address"]))  # fmt: skip
+        assert "Traceback" not in str(caught.value)
+    finally:
+        ray.shutdown()
