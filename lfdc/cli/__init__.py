@@ -28,7 +28,7 @@ def _register() -> None:
     from lfdc.cli import task_commands
 
     task_commands.register(app)
-    for name in ("demo", "sim", "compile", "run", "baseline", "skills", "bench", "learn"):
+    for name in ("demo", "sim", "compile", "run", "baseline", "skills", "bench", "learn", "sweep"):
         try:
             module = __import__(f"lfdc.cli.{name}_commands", fromlist=["register"])
         except ModuleNotFoundError as exc:
