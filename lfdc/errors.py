@@ -56,6 +56,10 @@ class CompileError(LfdcError):
     """The video was tracked, but it shows no task the compiler can write down."""
 
 
+class ClusterError(LfdcError):
+    """Ray is missing, its cluster cannot be reached, or it lost a job past its retries."""
+
+
 class PlanError(LfdcError):
     """A goal cannot be planned (infeasible formation, no free contact point)."""
 

@@ -9,6 +9,7 @@ seeds with their spread. ``--quick`` keeps the configuration and shrinks the bud
 from __future__ import annotations
 
 import statistics
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -56,9 +57,14 @@ def train_and_eval(
     eval_seed: int,
     trials: int,
     budget: FairBudget,
-    models_dir: str,
+    models_dir: str | None = None,
 ) -> dict[str, Any]:
-    """Train one fair baseline (in a worker process) and evaluate it on the row's scenes."""
+    """Train one fair baseline (in a worker process or on a cluster node) and evaluate it on
+    the row's scenes; the model goes to ``models_dir``, else a temporary folder of the
+    machine it trains on (the results hold what it did)."""
+    if models_dir is None:
+        with tempfile.TemporaryDirectory(prefix="lfdc_baseline_") as tmp:
+            return train_and_eval(family, robots, train_seed, eval_seed, trials, budget, tmp)
     from lfdc.runtime.baseline.rewards import RewardWeights
     from lfdc.runtime.baseline.train import TrainConfig, evaluate_baseline, train_baseline
 

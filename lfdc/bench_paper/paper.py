@@ -9,11 +9,9 @@ and the reason, so the tables always have every row.
 
 from __future__ import annotations
 
-import multiprocessing
 import tempfile
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -36,6 +34,7 @@ from lfdc.bench_paper.tables import (
     TABLE_II,
     TableRow,
 )
+from lfdc.runtime.backend import Backend, StartMethod, run_jobs
 
 Sensing = Literal["camera", "state"]
 RESULTS_FORMAT = "lfdc-bench-paper/1"
@@ -56,10 +55,15 @@ class PaperConfig:
     seed: int = 1000
     demo_seed: int = 1
     workers: int = 2
+    ray_address: str | None = None  # None: the local pool; "auto" or host:port: Ray
 
     @property
     def budget(self) -> FairBudget:
         return QUICK_BUDGET if self.quick else FULL_BUDGET
+
+    def backend(self, start_method: StartMethod | None = None) -> Backend:
+        """Where the rows' trials and trainings run."""
+        return Backend(self.ray_address, self.workers, start_method=start_method)
 
 
 def _cannot(reason: str) -> dict[str, Any]:
@@ -100,7 +104,7 @@ def _method(row: TableRow, task_file: Path, seed: int, cfg: PaperConfig) -> dict
             return _cannot(why)
         kwargs["registry"] = registry_for(skills)
     report = evaluate(
-        task, trials=cfg.trials, seed=seed, robots=row.robots, workers=cfg.workers, **kwargs
+        task, trials=cfg.trials, seed=seed, robots=row.robots, backend=cfg.backend(), **kwargs
     )
     return {
         "status": "ran",
@@ -114,27 +118,17 @@ def _method(row: TableRow, task_file: Path, seed: int, cfg: PaperConfig) -> dict
 def _baselines(rows: list[tuple[TableRow, int]], cfg: PaperConfig) -> dict[str, dict]:
     """Every behaviour row's baseline, three seeds each, two trainings at once (one a core)."""
     jobs = [(row, seed, s) for row, seed in rows for s in TRAIN_SEEDS]
-    # spawn: fresh interpreters, so torch's thread pools are not inherited mid-state.
-    ctx = multiprocessing.get_context("spawn")
-    # The models are not kept: the results hold what they did, and the repo stays lean.
-    with (
-        tempfile.TemporaryDirectory(prefix="lfdc_bench_baseline_") as models,
-        ProcessPoolExecutor(max_workers=cfg.workers, mp_context=ctx) as pool,
-    ):
-        futures = [
-            pool.submit(
-                train_and_eval,
-                row.family,
-                row.robots or DEMO_ROBOTS,
-                s,
-                seed,
-                cfg.trials,
-                cfg.budget,
-                models,
-            )
+    # spawn: fresh interpreters, so torch's thread pools are not inherited mid-state. The
+    # models are not kept (each lives in a temporary folder where it trained): the results
+    # hold what they did, and the repo stays lean.
+    runs = run_jobs(
+        train_and_eval,
+        [
+            (row.family, row.robots or DEMO_ROBOTS, s, seed, cfg.trials, cfg.budget)
             for row, seed, s in jobs
-        ]
-        runs = [f.result() for f in futures]
+        ],
+        backend=cfg.backend(start_method="spawn"),
+    ).results
     out: dict[str, dict] = {}
     for row, _seed in rows:
         mine = [r for (j_row, _, _), r in zip(jobs, runs, strict=True) if j_row is row]
@@ -206,6 +200,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
             "demo_seed": cfg.demo_seed,
             "demo_robots": DEMO_ROBOTS,
             "workers": cfg.workers,
+            "backend": cfg.backend().kind,
             "seed_derivation": f"row k evaluates scenes (seed + {ROW_SEED_STRIDE} k) + i, "
             "method and baseline alike",
             "baseline_budget": cfg.budget.to_json(),

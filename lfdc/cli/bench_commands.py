@@ -11,7 +11,7 @@ from typing import Annotated, Literal
 
 import typer
 
-from lfdc.cli.options import MAX_TRIALS, check_outputs
+from lfdc.cli.options import MAX_TRIALS, check_outputs, ray_option
 
 bench_app = typer.Typer(
     help="Rerun the paper's evaluation (paper) and measure speeds (perf).",
@@ -42,6 +42,7 @@ def paper(
         Path | None,
         typer.Option("--compare", help="fail if a rate is > 10 points below this results.json"),
     ] = None,
+    ray: Annotated[str | None, ray_option()] = None,
 ) -> None:
     """Table I and II: demos, compile, learn where needed, method and fair baseline."""
     from lfdc.bench_paper.compare import regressions
@@ -49,6 +50,7 @@ def paper(
     from lfdc.bench_paper.report import write_report
     from lfdc.errors import LfdcError
     from lfdc.files import atomic_write_text
+    from lfdc.runtime.backend import backend_from_options, connect_backend
 
     if out.exists() and not out.is_dir():
         raise LfdcError(f"{out}: --out must be a folder, and this is a file")
@@ -61,9 +63,12 @@ def paper(
             raise LfdcError(f"{compare}: cannot read committed results: {exc}") from None
     if trials is None:
         trials = QUICK_TRIALS if quick else FULL_TRIALS
+    backend = backend_from_options(ray, workers)
+    connect_backend(backend)
     cfg = PaperConfig(
-        out=out, trials=trials, quick=quick, sensing=sensing, seed=seed, workers=workers
-    )
+        out=out, trials=trials, quick=quick, sensing=sensing, seed=seed, workers=workers,
+        ray_address=backend.ray_address,
+    )  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     results = run_paper(cfg, log=lambda line: typer.echo(line, err=True))
     atomic_write_text(out / "results.json", json.dumps(results, indent=2) + "\n")

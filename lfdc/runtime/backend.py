@@ -16,7 +16,7 @@ from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any, Generic, Literal, TypeVar
 
-from lfdc.errors import LfdcError
+from lfdc.errors import ClusterError
 
 R = TypeVar("R")
 # The environment variable that names a Ray cluster when --ray is not given.
@@ -24,10 +24,6 @@ RAY_ENV = "LFDC_RAY"
 # Times Ray reruns a job whose worker died (a lost node, an OOM kill) before giving up.
 DEFAULT_MAX_RETRIES = 3
 StartMethod = Literal["fork", "spawn", "forkserver"]
-
-
-class ClusterError(LfdcError):
-    """Ray is missing, the cluster cannot be reached, or it lost a job past its retries."""
 
 
 @dataclass(frozen=True)
@@ -105,7 +101,16 @@ def run_jobs(
     if backend.kind == "ray":
         from lfdc.runtime.ray_backend import run_on_ray
 
-        return run_on_ray(fn, jobs, shared=shared, backend=backend, on_result=on_result)
+        results, cpus, rerun = run_on_ray(
+            fn,
+            jobs,
+            shared=shared,
+            address=backend.ray_address,
+            max_retries=backend.max_retries,
+            cpus_per_job=backend.cpus_per_job,
+            on_result=on_result,
+        )
+        return JobsOutcome(results, "ray", cpus, rerun, backend.ray_address)
     return _run_on_pool(fn, jobs, shared, backend, on_result)
 
 

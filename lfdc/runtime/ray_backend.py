@@ -17,8 +17,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import lfdc
-from lfdc.errors import LfdcError
-from lfdc.runtime.backend import Backend, ClusterError, JobsOutcome
+from lfdc.errors import ClusterError, LfdcError
 
 R = TypeVar("R")
 LFDC_PACKAGE = Path(lfdc.__file__).resolve().parent
@@ -89,15 +88,17 @@ def run_on_ray(
     jobs: Sequence[tuple[Any, ...]],
     *,
     shared: tuple[Any, ...],
-    backend: Backend,
+    address: str,
+    max_retries: int,
+    cpus_per_job: float,
     on_result: Callable[[int, R], None] | None,
-) -> JobsOutcome[R]:
-    """Every job as a Ray task on ``backend.ray_address``; results in job order."""
-    assert backend.ray_address is not None
-    ray = connect(backend.ray_address)
+) -> tuple[list[R], int, int]:
+    """Every job as a Ray task on the cluster at ``address``: the results in job order, the
+    cluster's CPUs and how many jobs were rerun."""
+    ray = connect(address)
     cpus = int(ray.cluster_resources().get("CPU", 0))
     task = ray.remote(lfdc_job).options(
-        num_cpus=backend.cpus_per_job, max_retries=backend.max_retries, retry_exceptions=False
+        num_cpus=cpus_per_job, max_retries=max_retries, retry_exceptions=False
     )
     shared_ref = ray.put(shared)
     refs = [task.remote(fn, shared_ref, job) for i, job in enumerate(jobs)]
@@ -109,7 +110,7 @@ def run_on_ray(
         while pending:
             done, pending = ray.wait(pending, num_returns=1, timeout=WAIT_S)
             for ref in done:
-                attempt, results[index[ref]] = _get(ray, ref, backend)
+                attempt, results[index[ref]] = _get(ray, ref, max_retries)
                 rerun += attempt > 0
                 if on_result is not None:
                     on_result(index[ref], results[index[ref]])
@@ -117,12 +118,10 @@ def run_on_ray(
         for ref in pending:
             ray.cancel(ref, force=True)  # Ctrl-C or a failed job: no task keeps running
         raise
-    return JobsOutcome(
-        [results[i] for i in range(len(jobs))], "ray", cpus, rerun, backend.ray_address
-    )
+    return [results[i] for i in range(len(jobs))], cpus, rerun
 
 
-def _get(ray: Any, ref: Any, backend: Backend) -> Any:
+def _get(ray: Any, ref: Any, max_retries: int) -> Any:
     """A task's result; its own error as raised in the job, a lost one as one line."""
     try:
         return ray.get(ref)
@@ -134,7 +133,7 @@ def _get(ray: Any, ref: Any, backend: Backend) -> Any:
     except ray.exceptions.RayError as exc:
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
         raise ClusterError(
-            f"a job was lost {backend.max_retries + 1} times on the cluster: {first}"
+            f"a job was lost {max_retries + 1} times on the cluster: {first}"
         ) from None
 
 
