@@ -45,44 +45,8 @@ def demo_video(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Path]:
 @pytest.fixture(scope="session")
 def ray_cluster() -> Iterator[dict[str, str]]:
     """A real local Ray cluster (``ray start --head`` on 127.0.0.1, 2 CPUs, its own token and
-    temp folder), started once per test process; yields ``{"address", "ray_pid"}`` and leaves
-    the variables its drivers need (the token, loopback only) in ``os.environ``."""
-    import secrets
-    import shutil
-    import signal
-    import socket
-    import subprocess
-    import sys
-    import tempfile
-    import time
+    temp folder), started once per test process; yields ``{"address", "ray_pid"}``."""
+    from lfdc.runtime.local_cluster import local_ray_cluster
 
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    # Ray turns 127.0.0.1 into the machine's routable address unless clusters are off.
-    os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
-    os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(16)
-    temp = tempfile.mkdtemp(prefix="lfdc-ray-")  # short: Ray's socket paths must fit 107 chars
-    log = open(Path(temp) / "head.log", "w+b")  # noqa: SIM115 (closed at teardown)
-    ray_exe = str(Path(sys.executable).parent / "ray")
-    head = subprocess.Popen(
-        [ray_exe, "start", "--head", "--node-ip-address", "127.0.0.1", "--port", str(port),
-         "--num-cpus", "2", "--temp-dir", temp, "--include-dashboard=false",
-         "--disable-usage-stats", "--block"],
-        stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
-    )  # fmt: skip
-    deadline = time.monotonic() + 120
-    while b"Ray runtime started" not in Path(log.name).read_bytes():
-        if head.poll() is not None or time.monotonic() > deadline:
-            raise RuntimeError(f"ray start failed:\n{Path(log.name).read_text()[-2000:]}")
-        time.sleep(0.2)
-    try:
-        yield {"address": f"127.0.0.1:{port}", "ray_pid": str(head.pid)}
-    finally:
-        os.killpg(head.pid, signal.SIGTERM)  # `ray start --block` stops what it started
-        try:
-            head.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.killpg(head.pid, signal.SIGKILL)
-        log.close()
-        shutil.rmtree(temp, ignore_errors=True)
+    with local_ray_cluster(cpus=2) as cluster:
+        yield {"address": cluster.address, "ray_pid": str(cluster.pid)}

@@ -200,3 +200,61 @@ def test_a_user_error_in_a_remote_job_arrives_as_itself(ray_cluster: dict[str, s
         assert "Traceback" not in str(caught.value)
     finally:
         ray.shutdown()
+
+
+@pytest.fixture(scope="module")
+def learned_store(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A store holding an untrained (50-step) transport@1: a real learned skill, quickly."""
+    from dataclasses import replace
+
+    from lfdc.dsl.taskfile import load_task
+    from lfdc.skills_lib.learned.config import LearnConfig
+    from lfdc.skills_lib.learned.learn import train
+    from lfdc.skills_lib.learned.skill_folder import store_skill
+    from lfdc.skills_lib.learned.spec import contact_spec, learn_entries
+    from lfdc.skills_lib.store import SkillStore
+
+    root = tmp_path_factory.mktemp("skills")
+    task = load_task(ROOT / "examples" / "object_transport.yaml").task
+    spec = contact_spec(task, learn_entries(task)[0])
+    config = LearnConfig(
+        reward="ik", vec="dummy", n_envs=1, learning_starts=10_000, max_steps=50,
+        eval_scenes=1, checkpoint_every_s=3600.0, select_scenes=0,
+    )  # fmt: skip
+    result = train(spec, replace(config, budget_s=600.0), root / ".runs" / "t")
+    store_skill(result, SkillStore(root, shipped=False), "transport", 1)
+    return root
+
+
+def test_a_learned_skill_travels_with_the_trials_not_through_the_workers_disk(
+    ray_cluster: dict[str, str], learned_store: Path, tmp_path: Path
+) -> None:
+    import shutil
+
+    import ray
+
+    from lfdc.dsl.taskfile import load_task
+    from lfdc.runtime.evaluate import evaluate, trial_job
+    from lfdc.skills_lib.portable import pack_registry
+    from lfdc.skills_lib.store import SkillStore, registry_with_store
+
+    task = load_task(ROOT / "examples" / "object_transport.yaml").task
+    store = tmp_path / "store"
+    shutil.copytree(learned_store, store)
+    registry = registry_with_store(SkillStore(store, shipped=False))
+    pool = evaluate(task, trials=2, seed=7, sensing="state", registry=registry, workers=1)
+    packed = pack_registry(registry, ["transport@1"])
+    shutil.rmtree(store)  # from here on, only the packed bytes hold the skill
+    shared = (task, "object_transport", None, packed, "state", (), False)
+    try:
+        on_ray = run_jobs(trial_job, [(7, 0), (7, 1)], shared=shared,
+                          backend=Backend(ray_address=ray_cluster["address"]))  # fmt: skip
+    finally:
+        ray.shutdown()
+
+    def key(trials: list[Any]) -> list[Any]:
+        return [(t.scene_seed, t.outcome, t.reason, t.sim_time_s, t.metrics) for t in trials]
+
+    assert key(on_ray.results) == key(pool.trials)
+    ran = [s for t in on_ray.results for s in t.segments if s["id"] == "s_transport"]
+    assert ran and all(s["attempts"] >= 1 for s in ran), ran
