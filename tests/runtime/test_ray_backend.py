@@ -226,6 +226,7 @@ def learned_store(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
+@pytest.mark.slow  # trains a skill first; the packing it checks is cheap
 def test_a_learned_skill_travels_with_the_trials_not_through_the_workers_disk(
     ray_cluster: dict[str, str], learned_store: Path, tmp_path: Path
 ) -> None:

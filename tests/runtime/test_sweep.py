@@ -91,6 +91,7 @@ def test_a_bad_path_or_value_is_one_located_error_and_writes_nothing(
     assert not out.exists()
 
 
+@pytest.mark.slow  # the backend's equality is checked in the fast set by test_ray_backend
 def test_a_sweep_on_a_ray_cluster_matches_the_pool(
     ray_cluster: dict[str, str], pool_sweep: Path, tmp_path: Path
 ) -> None:
