@@ -104,3 +104,18 @@ def test_quick_run_writes_every_part_and_does_not_fall_below_the_committed_resul
     assert (tmp_path / "success_rates.png").stat().st_size > 0
     for video in d["videos"].values():
         assert (tmp_path / video).stat().st_size > 0
+
+
+def test_baseline_trainings_are_backend_jobs_each_in_its_own_model_folder() -> None:
+    from lfdc.bench_paper.baseline_fair import FairBudget, train_and_eval
+    from lfdc.runtime.backend import Backend, run_jobs
+
+    tiny = FairBudget(wall_budget_s=60.0, max_steps=60, learning_starts=20)
+    outcome = run_jobs(
+        train_and_eval,
+        [("intruder_attack", 3, seed, 1000, 1, tiny) for seed in (0, 1)],
+        backend=Backend(workers=1),
+    )
+    assert [run["train_seed"] for run in outcome.results] == [0, 1]
+    assert all(run["budget_used"]["env_steps"] <= 60 for run in outcome.results), outcome
+    assert [len(run["trials"]) for run in outcome.results] == [1, 1]
