@@ -11,7 +11,9 @@ were rerun. Ctrl-C (or any error) cancels every task not yet done.
 from __future__ import annotations
 
 import logging
+import os
 import socket
+import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
@@ -43,8 +45,8 @@ def connect(address: str) -> Any:
     ray = _ray()
     if ray.is_initialized():
         return ray
-    if address != "auto":
-        _check_reachable(address)
+    asked, address = address, _resolve(address)
+    _check_reachable(address, asked if asked == address else f"{asked} ({address})")
     try:
         ray.init(
             address=address,
@@ -58,15 +60,30 @@ def connect(address: str) -> Any:
     return ray
 
 
-def _check_reachable(address: str) -> None:
+def _resolve(address: str) -> str:
+    """``auto``: ``$RAY_ADDRESS``, else the cluster this machine's ``ray start`` recorded
+    (``/tmp/ray/ray_current_cluster``, which outlives a stopped cluster: hence the check)."""
+    if address != "auto":
+        return address
+    recorded = Path(tempfile.gettempdir()) / "ray" / "ray_current_cluster"
+    found = os.environ.get("RAY_ADDRESS") or (
+        recorded.read_text().strip() if recorded.is_file() else ""
+    )
+    if not found:
+        raise ClusterError("--ray auto: no Ray cluster started on this machine (ray start --head)")
+    return found
+
+
+def _check_reachable(address: str, label: str | None = None) -> None:
+    label = label or address
     host, sep, port = address.rpartition(":")
     if not sep or not port.isdigit():
-        raise ClusterError(f"--ray {address}: not auto or host:port")
+        raise ClusterError(f"--ray {label}: not auto or host:port")
     try:
         socket.create_connection((host.strip("[]"), int(port)), timeout=REACH_TIMEOUT_S).close()
     except OSError as exc:
         raise ClusterError(
-            f"--ray {address}: cannot reach a Ray cluster there ({exc.strerror or exc}); "
+            f"--ray {label}: cannot reach a Ray cluster there ({exc.strerror or exc}); "
             "start one with `ray start --head`"
         ) from None
 

@@ -72,16 +72,24 @@ def test_the_pool_never_imports_ray() -> None:
     assert proc.returncode == 0, proc.stderr
 
 
-def test_an_unreachable_cluster_is_one_line_and_exit_1() -> None:
+@pytest.mark.parametrize("asked", ["address", "auto"])
+def test_an_unreachable_cluster_is_one_line_and_exit_1(asked: str) -> None:
     import socket
 
     with socket.socket() as s:  # a port nothing listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    proc = lfdc("eval", TASK, "--trials", "2", "--ray", f"127.0.0.1:{port}")
+    address = f"127.0.0.1:{port}"
+    env = {**os.environ, "RAY_ADDRESS": address}  # what `auto` finds before the recorded one
+    proc = lfdc("eval", TASK, "--trials", "2", "--ray", address if asked == "address" else "auto",
+                env=env)  # fmt: skip
     assert proc.returncode == 1
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "cannot reach a Ray cluster" in lines[0], proc.stderr
+    assert (
+        len(lines) == 1 and f"{address}): cannot reach" in lines[0]
+        if asked == "auto"
+        else (len(lines) == 1 and "cannot reach a Ray cluster" in lines[0])
+    ), proc.stderr
 
 
 def test_the_environment_names_the_cluster_and_an_empty_value_means_the_pool(
