@@ -85,11 +85,8 @@ def test_an_unreachable_cluster_is_one_line_and_exit_1(asked: str) -> None:
                 env=env)  # fmt: skip
     assert proc.returncode == 1
     lines = proc.stderr.strip().splitlines()
-    assert (
-        len(lines) == 1 and f"{address}): cannot reach" in lines[0]
-        if asked == "auto"
-        else (len(lines) == 1 and "cannot reach a Ray cluster" in lines[0])
-    ), proc.stderr
+    assert len(lines) == 1 and "cannot reach a Ray cluster" in lines[0], proc.stderr
+    assert (f"--ray auto ({address})" in lines[0]) == (asked == "auto")
 
 
 def test_the_environment_names_the_cluster_and_an_empty_value_means_the_pool(
