@@ -118,12 +118,13 @@ def run_on_ray(
         num_cpus=cpus_per_job, max_retries=max_retries, retry_exceptions=False
     )
     shared_ref = ray.put(shared)
-    refs = [task.remote(fn, shared_ref, job) for i, job in enumerate(jobs)]
-    index = {ref: i for i, ref in enumerate(refs)}
+    refs: list[Any] = []
     results: dict[int, R] = {}
     rerun = 0
-    pending = list(refs)
     try:
+        refs.extend(task.remote(fn, shared_ref, job) for job in jobs)
+        index = {ref: i for i, ref in enumerate(refs)}
+        pending = list(refs)
         while pending:
             done, pending = ray.wait(pending, num_returns=1, timeout=WAIT_S)
             for ref in done:
@@ -132,8 +133,9 @@ def run_on_ray(
                 if on_result is not None:
                     on_result(index[ref], results[index[ref]])
     except BaseException:
-        for ref in pending:
-            ray.cancel(ref, force=True)  # Ctrl-C or a failed job: no task keeps running
+        for i, ref in enumerate(refs):
+            if i not in results:
+                ray.cancel(ref, force=True)  # Ctrl-C or a failed job: no task keeps running
         raise
     return [results[i] for i in range(len(jobs))], cpus, rerun
 
