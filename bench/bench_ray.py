@@ -76,11 +76,11 @@ def main() -> int:
             return evaluate(task, trials=args.trials, seed=args.seed, sensing="state",
                             backend=backend)  # fmt: skip
 
-        def cold() -> EvalReport:
-            connect_backend(backend)
-            return on_ray()
-
-        ray_cold, cold_s = _timed(cold)
+        t0 = time.perf_counter()
+        connect_backend(backend)
+        connect_s = time.perf_counter() - t0
+        ray_cold, cold_s = _timed(on_ray)
+        cold_s += connect_s
         print(f"ray cold: {cold_s:.1f} s", flush=True)
         ray_warm, warm_s = _timed(on_ray)
         print(f"ray warm: {warm_s:.1f} s", flush=True)
@@ -103,6 +103,7 @@ def main() -> int:
         "cluster": args.ray or f"local ray start --head, {WORKERS} CPUs, 127.0.0.1",
         "pool_wall_s": [round(pool_1_s, 2), round(pool_2_s, 2)],
         "ray_cold_wall_s": round(cold_s, 2),
+        "ray_connect_s": round(connect_s, 2),  # part of the cold run: ray.init, lfdc shipped
         "ray_warm_wall_s": round(warm_s, 2),
         "ratio_cold": round(cold_s / pool_s, 3),
         "ratio_warm": round(warm_s / pool_s, 3),
