@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -43,3 +43,13 @@ def demo_video(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Path]:
         return video
 
     return get
+
+
+@pytest.fixture(scope="session")
+def ray_cluster() -> Iterator[dict[str, str]]:
+    """A real local Ray cluster (``ray start --head`` on 127.0.0.1, 2 CPUs, its own token and
+    temp folder), started once per test process; yields ``{"address", "ray_pid"}``."""
+    from lfdc.runtime.local_cluster import local_ray_cluster
+
+    with local_ray_cluster(cpus=2) as cluster:
+        yield {"address": cluster.address, "ray_pid": str(cluster.pid)}
