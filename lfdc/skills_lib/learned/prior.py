@@ -21,7 +21,7 @@ from lfdc.skills_lib.learned.observation import ContactGoal, goal_distance, rema
 
 # A pusher sits this far either side of the push line: half a robot plus 3 mm, so a pair
 # of 4 cm robots fits side by side on an 8-10 cm face.
-PUSH_LATERAL_M = 0.023
+PUSH_LATERAL_M = 0.03
 PUSH_DEPTH_M = 0.03  # aim this far inside the rear face: presses on while it closes in
 PUSH_SPEED_MPS = 0.06  # a steady push the box follows without spinning
 PUSH_FEEDFORWARD_MPS = 0.01  # keeps pressing when the aim point is close
@@ -42,7 +42,7 @@ MAX_TURN_RADPS = 6.0
 # Rotate: the contact point sits this fraction of the box's side from the face's centre
 # (the demonstrator's long lever: a robot radius from the corner does not turn a heavy box),
 # pressed this far into the face.
-ROTATE_ARM_FRACTION = 0.42
+ROTATE_ARM_FRACTION = 0.46
 ROTATE_DEPTH_M = 0.015
 ROTATE_SPEED_MPS = 0.05
 ROTATE_FEEDFORWARD_MPS = 0.02
@@ -117,11 +117,19 @@ class PushPrior:
         # Slot 0 below the box's right half pushes +y, slot 1 above its left half pushes -y:
         # a CCW couple (the demonstrator's).
         local = np.array([[arm, -(half - ROTATE_DEPTH_M)], [-arm, half - ROTATE_DEPTH_M]])
-        now = _rotate(local, float(obj[2])) + obj[:2]
-        ahead = _rotate(local, float(obj[2]) + lead) + obj[:2]
-        cost_keep = np.linalg.norm(poses[:2, :2] - now, axis=1).sum()
-        cost_swap = np.linalg.norm(poses[:2, :2] - now[::-1], axis=1).sum()
-        aims = ahead if cost_keep <= cost_swap else ahead[::-1]
+        # A square looks the same every quarter turn: work in the quarter-turned frame whose
+        # faces the robots are on (the contact planner may have picked either pair).
+        best: tuple[float, np.ndarray] | None = None
+        for quarter in range(4):
+            frame = float(obj[2]) + quarter * math.pi / 2
+            now = _rotate(local, frame) + obj[:2]
+            ahead = _rotate(local, frame + lead) + obj[:2]
+            for slots, aims in ((now, ahead), (now[::-1], ahead[::-1])):
+                cost = float(np.linalg.norm(poses[:2, :2] - slots, axis=1).sum())
+                if best is None or cost < best[0]:
+                    best = (cost, aims)
+        assert best is not None
+        aims = best[1]
         # Slow into the target heading: full speed from a quarter turn out.
         scale = min(1.0, max(0.3, to_turn / (math.pi / 4)))
         speeds = np.full(len(poses), ROTATE_SPEED_MPS * scale)
