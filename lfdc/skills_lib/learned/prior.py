@@ -22,6 +22,8 @@ from lfdc.skills_lib.learned.observation import ContactGoal, goal_distance, rema
 # A pusher sits this far either side of the push line: half a robot plus 3 mm, so a pair
 # of 4 cm robots fits side by side on an 8-10 cm face.
 PUSH_LATERAL_M = 0.03
+PUSHER_CLEARANCE = 1.45  # pushers' centres this many robot sizes apart at least
+SPREAD_GAIN = 3.0  # aim shift (m) per metre of missing clearance
 PUSH_DEPTH_M = 0.03  # aim this far inside the rear face: presses on while it closes in
 PUSH_SPEED_MPS = 0.06  # a steady push the box follows without spinning
 PUSH_FEEDFORWARD_MPS = 0.01  # keeps pressing when the aim point is close
@@ -91,6 +93,15 @@ class PushPrior:
         order = np.argsort(np.argsort(-lateral))
         offsets = -(np.arange(k) - (k - 1) / 2.0)[order] * 2.0 * PUSH_LATERAL_M
         aims = behind + np.outer(offsets, n)
+        # Pushers closer than a robot's diagonal turn their corners into each other: each
+        # aims away from its partner by what is missing.
+        if k == 2:
+            apart = poses[0, :2] - poses[1, :2]
+            gap = float(np.linalg.norm(apart))
+            short = PUSHER_CLEARANCE * self.robot.size_m - gap
+            if short > 0.0 and gap > 1e-9:
+                push = SPREAD_GAIN * short * apart / gap
+                aims = aims + np.array([push, -push])
         speed = max(PUSH_MIN_SPEED_MPS, min(PUSH_SPEED_MPS, GOAL_SLOW_GAIN * to_go))
         pair_heading = math.atan2(np.sin(poses[:, 2]).sum(), np.cos(poses[:, 2]).sum())
         err = float(wrap_angle(math.atan2(d[1], d[0]) - pair_heading))
