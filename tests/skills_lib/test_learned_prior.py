@@ -55,5 +55,7 @@ def test_the_rotate_prior_is_the_same_every_quarter_turn_of_the_box() -> None:
     # The same box a quarter turn on, and the goal with it: the same wheel commands.
     turned = PushPrior(ContactGoal((0.4, 0.3), 1.5 * math.pi, 0.09, (0.8, 0.6)))
     np.testing.assert_allclose(
-        prior.wheels(robots, box), turned.wheels(robots, box + [0, 0, math.pi / 2]), atol=1e-9
+        prior.wheels(robots, box),
+        turned.wheels(robots, box + np.array([0.0, 0.0, math.pi / 2])),
+        atol=1e-9,
     )
