@@ -128,6 +128,8 @@ def test_the_registry_makes_the_stored_skill_and_it_pushes_the_box_to_the_goal(
         (["--reward", "fancy"], "--reward: unknown reward 'fancy'"),
         (["--skill", "rotate"], "--skill: task 'object_transport' does not learn 'rotate'"),
         (["--budget", "0m"], "--budget: cannot read '0m'"),
+        # the goal classifier's demos: none readable (an empty file, random bytes)
+        (["--reward", "full"], "0 of 2 demos show segment 's_transport' reaching its goal"),
     ],
 )
 def test_lfdc_learn_user_errors_are_one_line_and_exit_1(
@@ -136,6 +138,7 @@ def test_lfdc_learn_user_errors_are_one_line_and_exit_1(
     demos = tmp_path / "demos"
     demos.mkdir()
     (demos / "a.mp4").write_bytes(b"")
+    (demos / "b.mp4").write_bytes(np.random.default_rng(0).bytes(5000))
     cmd = [
         "learn",
         "examples/object_transport.yaml",

@@ -78,7 +78,7 @@ def has_checkpoint(run_dir: Path) -> bool:
 
 def load_checkpoint(run_dir: Path, env: VecEnv, run_key: str) -> tuple[SAC, RunState]:
     """The checkpointed model (bound to ``env``) and its state, every file's hash checked."""
-    from stable_baselines3 import SAC
+    from lfdc.skills_lib.learned.sac import WarmupSAC
 
     folder = run_dir / CHECKPOINT_DIR
     manifest_path = folder / CHECKPOINT_MANIFEST
@@ -91,7 +91,7 @@ def load_checkpoint(run_dir: Path, env: VecEnv, run_key: str) -> tuple[SAC, RunS
             "delete the run folder to start afresh"
         )
     verify_files(folder, manifest["files"], manifest_path)
-    model = SAC.load(folder / MODEL_FILE, env=env, device="cpu")
+    model = WarmupSAC.load(folder / MODEL_FILE, env=env, device="cpu")
     model.load_replay_buffer(folder / REPLAY_FILE)
     state = RunState(
         int(manifest["env_steps"]), float(manifest["wall_s"]), int(manifest["episodes"]), run_key

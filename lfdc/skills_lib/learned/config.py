@@ -41,6 +41,7 @@ class LearnConfig:
     gamma: float = 0.99
     buffer_size: int = 300_000
     learning_starts: int = 500  # online transitions before the first update
+    actor_warmup_steps: int = 0  # gradient steps that train the critic alone (sac.py)
     # SB3 starts the entropy weight at 1, which outweighs these rewards (~0.01 a step)
     # for the whole of a short budget; start at 0.05, still tuned automatically.
     ent_coef: str = "auto_0.05"

@@ -20,6 +20,7 @@ from lfdc.errors import LfdcError
 from lfdc.geometry import convex_polygon_gap
 from lfdc.robot import DEFAULT_ROBOT, RobotModel
 from lfdc.sim.scene import object_outline
+from lfdc.skills_lib.learned.compiled import compile_demo, demo_video_files
 from lfdc.skills_lib.learned.env import CONTROL_DT_S
 from lfdc.skills_lib.learned.observation import (
     ContactGoal,
@@ -143,11 +144,10 @@ def demo_transitions(
     prior: bool,
     residual_scale: float,
     action_repeat: int,
+    compile_cache: Path | None = None,
 ) -> DemoTransitions:
     """One demo video -> its transitions from contact to goal (see the module docstring)."""
-    from lfdc.compiler.compile import compile_video
-
-    result = compile_video(video)
+    result = compile_demo(video, compile_cache)
     start, end = _segment_frames(result, spec, video)
     goal, box = _demo_goal(result, spec, start)
     tracks = result.tracks
@@ -206,6 +206,7 @@ def load_demos(
     action_repeat: int,
     cache_dir: Path | None = None,
     limit: int | None = None,
+    compile_cache: Path | None = None,
 ) -> tuple[DemoTransitions | None, list[DemoSource]]:
     """Every ``*.mp4`` in ``demos_dir`` (sorted, at most ``limit``) -> transitions.
 
@@ -215,7 +216,7 @@ def load_demos(
     """
     if not demos_dir.is_dir():
         raise LfdcError(f"--demos: {demos_dir} is not a folder of demo videos")
-    videos = sorted(demos_dir.glob("*.mp4"))[:limit]
+    videos = demo_video_files(demos_dir)[:limit]
     if not videos:
         raise LfdcError(f"--demos: no .mp4 demo videos in {demos_dir}")
     key = f"{DEMO_CACHE_FORMAT}-{spec.mode}-{reward}-{prior}-{residual_scale}-{action_repeat}"
@@ -235,6 +236,7 @@ def load_demos(
                     prior=prior,
                     residual_scale=residual_scale,
                     action_repeat=action_repeat,
+                    compile_cache=compile_cache,
                 )
             except LfdcError:
                 continue

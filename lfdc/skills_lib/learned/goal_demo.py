@@ -169,12 +169,14 @@ def goal_demo_from_compile(
     )
 
 
-def compile_goal_demo(video: str | os.PathLike[str], seg: Segment) -> GoalDemo:
+def compile_goal_demo(
+    video: str | os.PathLike[str], seg: Segment, compile_cache: Path | None = None
+) -> GoalDemo:
     """Compile ``video`` (pixels only) and read the goal of its segment like ``seg``."""
-    from lfdc.compiler.compile import compile_video
+    from lfdc.skills_lib.learned.compiled import compile_demo
 
     path = Path(video)
-    result = compile_video(path)
+    result = compile_demo(path, compile_cache)
     return goal_demo_from_compile(path, result.task, result.tracks, seg)
 
 

@@ -229,7 +229,11 @@ def train_from_demos(
 
 
 def load_goal_demos(
-    videos: list[Path], task: TaskGraph, segment_id: str | None, progress: Progress | None = None
+    videos: list[Path],
+    task: TaskGraph,
+    segment_id: str | None,
+    progress: Progress | None = None,
+    compile_cache: Path | None = None,
 ) -> tuple[list[GoalDemo], dict[str, str]]:
     """Compile each video (pixels only); the usable demos, and why each other one is not."""
     seg = learned_segment(task, segment_id)
@@ -237,7 +241,7 @@ def load_goal_demos(
     demos, skipped = [], {}
     for k, video in enumerate(videos):
         try:
-            demo = compile_goal_demo(video, seg)
+            demo = compile_goal_demo(video, seg, compile_cache)
         except LfdcError as exc:
             skipped[video.name] = str(exc).splitlines()[0]
             continue
@@ -258,10 +262,12 @@ def train_goal_classifier(
     seed: int,
     settings: TrainSettings | None = None,
     progress: Progress | None = None,
+    compile_cache: Path | None = None,
 ) -> GoalClassifier:
     """C(I) for ``segment_id`` of ``task`` (default: the first learned), from demo videos."""
     seg = learned_segment(task, segment_id)
-    demos, skipped = load_goal_demos(demo_videos(Path(demos_dir)), task, seg.id, progress)
+    videos = demo_videos(Path(demos_dir))
+    demos, skipped = load_goal_demos(videos, task, seg.id, progress, compile_cache)
     if len(demos) < MIN_DEMOS:
         why = "; ".join(f"{name}: {reason}" for name, reason in list(skipped.items())[:3])
         raise GoalDataError(

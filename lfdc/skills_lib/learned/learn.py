@@ -125,17 +125,17 @@ def _vec_env(spec: ContactSpec, config: LearnConfig, scorer_dir: Path | None) ->
 
 
 def _new_model(env: VecEnv, config: LearnConfig) -> SAC:
-    from stable_baselines3 import SAC
-
     from lfdc.skills_lib.learned.buffer import DemoMixReplayBuffer
     from lfdc.skills_lib.learned.policy import MultiRobotSACPolicy
+    from lfdc.skills_lib.learned.sac import WarmupSAC
 
-    return SAC(
+    return WarmupSAC(
         MultiRobotSACPolicy,
         env,
         learning_rate=config.learning_rate,
         buffer_size=config.buffer_size,
         learning_starts=config.learning_starts,
+        actor_warmup_steps=config.actor_warmup_steps,
         batch_size=config.batch_size,
         gamma=config.gamma,
         ent_coef=config.ent_coef,
@@ -298,8 +298,10 @@ def train(
     demos_dir: Path | None = None,
     scorer_dir: Path | None = None,
     on_progress: Progress | None = None,
+    compile_cache: Path | None = None,
 ) -> LearnResult:
-    """Train (or resume) a contact skill in ``run_dir`` until the budget is spent."""
+    """Train (or resume) a contact skill in ``run_dir`` until the budget is spent
+    (``compile_cache``: a folder of compiled demos shared between runs)."""
     import torch
 
     torch.set_num_threads(1)  # the fastest setting here; the envs have the other core
@@ -316,6 +318,7 @@ def train(
             action_repeat=config.action_repeat,
             cache_dir=run_dir / "demos",
             limit=config.demo_limit,
+            compile_cache=compile_cache,
         )
     env = _vec_env(spec, config, scorer_dir)
     try:

@@ -31,6 +31,7 @@ from lfdc.skills_lib.store import SkillStore
 RUNS_DIR = (
     ".runs"  # under the store's root (never listed): one resumable run per skill and settings
 )
+COMPILED_DIR = "compiled"  # under RUNS_DIR: compiled demos, shared by every run
 BUDGET = re.compile(r"^\s*(?P<n>\d+(?:\.\d+)?)\s*(?P<unit>h|m|min|s)?\s*$")
 UNIT_S = {"h": 3600.0, "m": 60.0, "min": 60.0, "s": 1.0, None: 1.0}
 
@@ -52,7 +53,9 @@ def parse_budget(text: str) -> float:
     return float(match["n"]) * UNIT_S[match["unit"]]
 
 
-def _classifier_dir(demos: Path, task_path: Path, segment_id: str, seed: int, work: Path) -> Path:
+def _classifier_dir(
+    demos: Path, task_path: Path, segment_id: str, seed: int, work: Path, compiled: Path
+) -> Path:
     from lfdc.skills_lib.learned.classifier_reward import _classifier_modules
 
     _classifier_modules()  # a clear message when the module is not there
@@ -61,7 +64,9 @@ def _classifier_dir(demos: Path, task_path: Path, segment_id: str, seed: int, wo
     folder = work / "classifier"
     if not (folder / "classifier.json").exists():
         task = load_task(task_path).task
-        train_goal_classifier(demos, task, segment_id, seed=seed).save(folder)
+        train_goal_classifier(demos, task, segment_id, seed=seed, compile_cache=compiled).save(
+            folder
+        )
     return folder
 
 
@@ -92,12 +97,19 @@ def learn_task(
         config = config_for_reward(mode, seed=seed, budget_s=budget_s, **(overrides or {}))
         name, _, version = entry.skill.partition("@")
         run_dir = store.root / RUNS_DIR / f"{name}-{config.run_key()}"
+        compiled = store.root / RUNS_DIR / COMPILED_DIR
         scorer_dir = None
         if mode in ("full", "classifier"):
-            scorer_dir = _classifier_dir(demos, task_path, spec.segment_id, seed, run_dir)
+            scorer_dir = _classifier_dir(demos, task_path, spec.segment_id, seed, run_dir, compiled)
         progress = on_progress(entry.skill) if on_progress is not None else None
         result = train(
-            spec, config, run_dir, demos_dir=demos, scorer_dir=scorer_dir, on_progress=progress
+            spec,
+            config,
+            run_dir,
+            demos_dir=demos,
+            scorer_dir=scorer_dir,
+            on_progress=progress,
+            compile_cache=compiled,
         )
         extra = {}
         if scorer_dir is not None:
