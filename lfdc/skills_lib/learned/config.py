@@ -53,6 +53,10 @@ class LearnConfig:
     # (0 scenes: keep the last one).
     select_scenes: int = 10
     select_every_s: float = 60.0
+    # Screen this many training scenes with the prior alone first (0: none); then train on
+    # the ones it failed hard_fraction of the time and select on others (scenes.py).
+    hard_scenes: int = 0
+    hard_fraction: float = 0.5
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -21,6 +22,7 @@ from lfdc.geometry import convex_polygon_gap
 from lfdc.robot import DEFAULT_ROBOT, RobotModel
 from lfdc.sim.scene import object_outline
 from lfdc.skills_lib.learned.compiled import compile_demo, demo_video_files
+from lfdc.skills_lib.learned.demo_scores import demo_probabilities, load_classifier
 from lfdc.skills_lib.learned.env import CONTROL_DT_S
 from lfdc.skills_lib.learned.observation import (
     ContactGoal,
@@ -34,7 +36,7 @@ from lfdc.skills_lib.learned.spec import ContactSpec, RewardMode
 from lfdc.skills_lib.manifest import sha256_file
 
 TOUCH_GAP_M = 0.004  # a tracked robot this close to the box's outline is touching it
-DEMO_CACHE_FORMAT = 2  # bump when what is cached changes
+DEMO_CACHE_FORMAT = 3  # bump when what is cached changes
 
 
 @dataclass(frozen=True)
@@ -145,8 +147,10 @@ def demo_transitions(
     residual_scale: float,
     action_repeat: int,
     compile_cache: Path | None = None,
+    classifier: Any = None,
 ) -> DemoTransitions:
-    """One demo video -> its transitions from contact to goal (see the module docstring)."""
+    """One demo video -> its transitions from contact to goal (see the module docstring);
+    with ``classifier``, C(I) of each next frame enters the reward as in the env."""
     result = compile_demo(video, compile_cache)
     start, end = _segment_frames(result, spec, video)
     goal, box = _demo_goal(result, spec, start)
@@ -166,6 +170,10 @@ def demo_transitions(
     pusher = PushPrior(goal, DEFAULT_ROBOT)
     top = DEFAULT_ROBOT.max_wheel_speed_mps
     out: dict[str, list[np.ndarray | float | bool]] = {f: [] for f in DemoTransitions.fields()}
+    probability: dict[int, float] = {}
+    if classifier is not None and reward in ("full", "classifier"):
+        ends = [t + step for t in frames]
+        probability = demo_probabilities(video, tracks, classifier, goal, box[start], ends)
     reached = False
     for t in frames:
         a, b = robots[t], robots[t + step]
@@ -174,7 +182,8 @@ def demo_transitions(
             action = (wheels - pusher.wheels(a, box[t])) / (residual_scale * top)
         else:
             action = wheels / top
-        at_goal = goal_met(box[t + step], goal)
+        p = probability.get(t + step, 0.0)
+        at_goal = p >= classifier.threshold if probability else goal_met(box[t + step], goal)
         events = StepEvents(
             goal_error(box[t], goal) - goal_error(box[t + step], goal),
             goal_error(box[t + step], goal),
@@ -186,7 +195,7 @@ def demo_transitions(
         out["observations"].append(contact_observation(a, box[t], goal))
         out["next_observations"].append(contact_observation(b, box[t + step], goal))
         out["actions"].append(np.clip(action, -1.0, 1.0).ravel())
-        out["rewards"].append(step_reward(reward, spec, events))
+        out["rewards"].append(step_reward(reward, spec, events, p))
         out["dones"].append(False)
     if not frames:
         raise LfdcError(f"{video}: the '{spec.mode}' segment is too short to learn from")
@@ -207,6 +216,7 @@ def load_demos(
     cache_dir: Path | None = None,
     limit: int | None = None,
     compile_cache: Path | None = None,
+    scorer_dir: Path | None = None,
 ) -> tuple[DemoTransitions | None, list[DemoSource]]:
     """Every ``*.mp4`` in ``demos_dir`` (sorted, at most ``limit``) -> transitions.
 
@@ -219,7 +229,9 @@ def load_demos(
     videos = demo_video_files(demos_dir)[:limit]
     if not videos:
         raise LfdcError(f"--demos: no .mp4 demo videos in {demos_dir}")
+    classifier, clf_id = load_classifier(scorer_dir if reward in ("full", "classifier") else None)
     key = f"{DEMO_CACHE_FORMAT}-{spec.mode}-{reward}-{prior}-{residual_scale}-{action_repeat}"
+    key += f"-{clf_id}"
     parts, sources = [], []
     for video in videos:
         sha = sha256_file(video)
@@ -237,6 +249,7 @@ def load_demos(
                     residual_scale=residual_scale,
                     action_repeat=action_repeat,
                     compile_cache=compile_cache,
+                    classifier=classifier,
                 )
             except LfdcError:
                 continue

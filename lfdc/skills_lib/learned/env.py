@@ -67,7 +67,8 @@ class ContactEnv(gym.Env[np.ndarray, np.ndarray]):
     """Learn a contact skill from contact; see the module docstring.
 
     ``reset(options={"scene_seed": k})`` plays scene ``k``; without it the seed is drawn
-    from the env's generator in the training range.
+    from the env's generator in the training range, or, ``pool_fraction`` of the time,
+    from ``scene_pool`` (training scenes where the prior fails: scenes.py).
     """
 
     metadata = {"render_modes": []}  # noqa: RUF012 (gymnasium's convention)
@@ -81,6 +82,8 @@ class ContactEnv(gym.Env[np.ndarray, np.ndarray]):
         residual_scale: float = DEFAULT_RESIDUAL_SCALE,
         action_repeat: int = 1,
         scorer: GoalScorer | None = None,
+        scene_pool: tuple[int, ...] = (),
+        pool_fraction: float = 0.0,
     ) -> None:
         if reward in ("full", "classifier") and scorer is None:
             raise LfdcError(f"--reward {reward} needs the goal classifier C(I); none was given")
@@ -92,6 +95,8 @@ class ContactEnv(gym.Env[np.ndarray, np.ndarray]):
         self.residual_scale = residual_scale
         self.action_repeat = action_repeat
         self.scorer = scorer
+        self.scene_pool = tuple(scene_pool)
+        self.pool_fraction = pool_fraction if self.scene_pool else 0.0
         n = spec.robots
         self.observation_space = gym.spaces.Box(
             -OBSERVATION_BOUND, OBSERVATION_BOUND, (observation_size(n),), np.float32
@@ -109,6 +114,9 @@ class ContactEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         scene_seed = training_scene_seed(self.np_random, options)
+        chosen = bool(options and "scene_seed" in options)
+        if not chosen and self.pool_fraction and self.np_random.random() < self.pool_fraction:
+            scene_seed = self.scene_pool[int(self.np_random.integers(len(self.scene_pool)))]
         episode = contact_start(
             self.contact.mode,
             scene_seed,

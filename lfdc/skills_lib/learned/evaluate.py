@@ -43,10 +43,13 @@ class EvalResult:
         }
 
 
-def evaluate(env: ContactEnv, policy: Policy | None, seeds: list[int]) -> EvalResult:
+def evaluate(
+    env: ContactEnv, policy: Policy | None, seeds: list[int], *, allow_training: bool = False
+) -> EvalResult:
     """Run one episode per scene seed; ``policy`` None plays zero actions (the prior alone
-    when ``env`` has the prior on)."""
-    if any(s >= TRAIN_SEED_BASE for s in seeds):
+    when ``env`` has the prior on). Training scenes only with ``allow_training`` (choosing
+    the policy to keep among screened training scenes, never for a reported score)."""
+    if not allow_training and any(s >= TRAIN_SEED_BASE for s in seeds):
         raise LfdcError(f"evaluation seeds must be below the training range {TRAIN_SEED_BASE}")
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
     wins, returns, rows = 0, [], []

@@ -39,12 +39,8 @@ from lfdc.skills_lib.learned.evaluate import (
     evaluate,
     sb3_policy,
 )
-from lfdc.skills_lib.learned.integrity import (
-    hash_files,
-    read_manifest,
-    verify_files,
-    write_manifest,
-)
+from lfdc.skills_lib.learned.scenes import ScreenedScenes, screen_scenes
+from lfdc.skills_lib.learned.selection import BestPolicy
 from lfdc.skills_lib.learned.spec import ContactSpec
 
 if TYPE_CHECKING:
@@ -52,8 +48,6 @@ if TYPE_CHECKING:
     from stable_baselines3.common.vec_env import VecEnv
 
 CURVE_FILE = "curve.csv"
-BEST_POLICY_FILE = "best_policy.pth"
-BEST_MANIFEST = "best.json"
 CURVE_EVERY_S = 10.0  # a learning-curve row this often (wall clock)
 SUCCESS_WINDOW = 20  # the progress bar's success rate: over the last this many episodes
 Progress = Callable[[int, float, float | None], None]  # env steps, minutes, success rate
@@ -76,6 +70,7 @@ class LearnResult:
     resumed_from_steps: int | None = None
     run_dir: Path | None = None
     selected_at_steps: int | None = None  # the validation-best policy's env steps
+    screened: ScreenedScenes | None = None  # the prior's training scenes, when screened
 
     def metrics(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -87,13 +82,21 @@ class LearnResult:
             "eval": self.evaluation.to_json(),
             "selected_at_env_steps": self.selected_at_steps,
         }
+        if self.screened is not None:
+            out["screened_scenes"] = self.screened.to_json()
         if self.prior_evaluation is not None:
             out["prior_alone_eval"] = self.prior_evaluation.to_json()
         return out
 
 
-def make_env(spec: ContactSpec, config: LearnConfig, scorer_dir: Path | None = None) -> ContactEnv:
-    """The env of ``spec`` with ``config``'s reward, prior and action repeat (picklable)."""
+def make_env(
+    spec: ContactSpec,
+    config: LearnConfig,
+    scorer_dir: Path | None = None,
+    scene_pool: tuple[int, ...] = (),
+) -> ContactEnv:
+    """The env of ``spec`` with ``config``'s reward, prior and action repeat (picklable);
+    ``scene_pool``: training scenes to over-sample (scenes.py)."""
     scorer = None
     if config.reward in ("full", "classifier"):
         from lfdc.skills_lib.learned.classifier_reward import load_scorer
@@ -108,16 +111,20 @@ def make_env(spec: ContactSpec, config: LearnConfig, scorer_dir: Path | None = N
         residual_scale=config.residual_scale,
         action_repeat=config.action_repeat,
         scorer=scorer,
+        scene_pool=scene_pool,
+        pool_fraction=config.hard_fraction,
     )
 
 
-def _vec_env(spec: ContactSpec, config: LearnConfig, scorer_dir: Path | None) -> VecEnv:
+def _vec_env(
+    spec: ContactSpec, config: LearnConfig, scorer_dir: Path | None, pool: tuple[int, ...]
+) -> VecEnv:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     cls = SubprocVecEnv if config.vec == "subproc" and config.n_envs > 1 else DummyVecEnv
     return make_vec_env(
-        partial(make_env, spec, config, scorer_dir),
+        partial(make_env, spec, config, scorer_dir, pool),
         n_envs=config.n_envs,
         seed=config.seed,
         vec_env_cls=cls,
@@ -191,56 +198,8 @@ class _Budget:
         return RunState(steps, self.wall_s(), self.episodes, self.run_key)
 
 
-class _BestPolicy:
-    """The policy that did best on the validation scenes so far, kept on disk.
-
-    Residual RL's safeguard: SAC's updates may make the policy worse than the prior it
-    started as, so every ``select_every_s`` the deterministic policy plays the validation
-    scenes (never trained on, never benchmarked) and the best one is what gets stored.
-    """
-
-    def __init__(
-        self, spec: ContactSpec, config: LearnConfig, run_dir: Path, scorer_dir: Path | None
-    ) -> None:
-        self.config, self.run_dir = config, run_dir
-        self.seeds = [VALIDATION_SEED_BASE + i for i in range(config.select_scenes)]
-        self.env = make_env(spec, config, scorer_dir) if self.seeds else None
-        self.score: tuple[int, float] | None = None
-        self.env_steps: int | None = None
-        manifest = run_dir / BEST_MANIFEST
-        if manifest.exists():
-            data = read_manifest(manifest)
-            verify_files(run_dir, data["files"], manifest)
-            self.score = (int(data["score"][0]), float(data["score"][1]))
-            self.env_steps = int(data["env_steps"])
-
-    def offer(self, model: SAC, steps: int) -> None:
-        if self.env is None:
-            return
-        result = evaluate(self.env, sb3_policy(model), self.seeds)
-        score = (result.successes, result.mean_return)
-        if self.score is None or score > self.score:
-            self.score, self.env_steps = score, steps
-            model.policy.save(self.run_dir / BEST_POLICY_FILE)
-            write_manifest(
-                self.run_dir / BEST_MANIFEST,
-                {"score": list(score), "env_steps": steps, "trials": len(self.seeds),
-                 "files": hash_files(self.run_dir, [BEST_POLICY_FILE])},
-            )  # fmt: skip
-
-    def restore(self, model: SAC) -> None:
-        """Put the best weights into ``model`` (after the last checkpoint was written)."""
-        import torch
-
-        if self.score is not None:
-            saved = torch.load(
-                self.run_dir / BEST_POLICY_FILE, map_location="cpu", weights_only=False
-            )
-            model.policy.load_state_dict(saved["state_dict"])
-
-
 def _callback(
-    model: SAC, budget: _Budget, run_dir: Path, on_progress: Progress | None, best: _BestPolicy
+    model: SAC, budget: _Budget, run_dir: Path, on_progress: Progress | None, best: BestPolicy
 ) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -319,8 +278,11 @@ def train(
             cache_dir=run_dir / "demos",
             limit=config.demo_limit,
             compile_cache=compile_cache,
+            scorer_dir=scorer_dir,
         )
-    env = _vec_env(spec, config, scorer_dir)
+    screened, select_seeds = _selection_scenes(spec, config)
+    pool = screened.train_hard if screened is not None else ()
+    env = _vec_env(spec, config, scorer_dir, pool)
     try:
         state = None
         if has_checkpoint(run_dir):
@@ -330,7 +292,7 @@ def train(
         model.replay_buffer.set_demos(demo)  # type: ignore[union-attr]
         _set_logger(model, run_dir)
         budget = _Budget(config, state, run_key)
-        best = _BestPolicy(spec, config, run_dir, scorer_dir)
+        best = BestPolicy(make_env(spec, config, scorer_dir), config, run_dir, select_seeds)
         if not budget.spent(model.num_timesteps):
             try:
                 model.learn(
@@ -351,7 +313,18 @@ def train(
         env.close()
     result = _finish(model, spec, config, budget, run_dir, sources, demo, state, scorer_dir)
     result.selected_at_steps = best.env_steps
+    result.screened = screened
     return result
+
+
+def _selection_scenes(
+    spec: ContactSpec, config: LearnConfig
+) -> tuple[ScreenedScenes | None, list[int]]:
+    """Screened training scenes (when ``hard_scenes``) and the scenes that pick the policy."""
+    if config.hard_scenes <= 0:
+        return None, [VALIDATION_SEED_BASE + i for i in range(config.select_scenes)]
+    screened = screen_scenes(spec, config.hard_scenes, config.seed)
+    return screened, screened.select
 
 
 def _finish(
