@@ -71,3 +71,20 @@ def test_the_critic_learns_while_the_actor_is_held(spec: ContactSpec) -> None:
     model.actor_warmup_steps = 0  # the warm-up over: the actor moves
     model.learn(total_timesteps=40, reset_num_timesteps=False)
     assert not all(torch.equal(a, b) for a, b in zip(actor, snapshot(model.actor), strict=True))
+
+
+def test_the_full_reward_reads_c_of_the_rendered_frame(spec: ContactSpec) -> None:
+    from lfdc.skills_lib.learned.classifier_reward import ClassifierScorer
+    from lfdc.skills_lib.learned.goal_classifier import GoalClassifier, build_network
+
+    torch.manual_seed(0)  # an untrained but real CNN: what is tested is the plumbing
+    clf = GoalClassifier(build_network(64), 0.12, 64, 0.9, "zone", "object_transport")
+    scorer = ClassifierScorer(clf, spec)
+    rewards = {}
+    for mode in ("full", "ik"):
+        env = ContactEnv(spec, reward=mode, scorer=scorer)
+        env.reset(options={"scene_seed": 5})
+        rewards[mode] = env.step(np.zeros(4, dtype=np.float32))[1]
+    p = scorer(env.world.state())  # the same frame: the same scene after the same step
+    assert 0.0 < p < 1.0
+    assert rewards["full"] - rewards["ik"] == pytest.approx(spec.w1_classifier * p, abs=1e-6)

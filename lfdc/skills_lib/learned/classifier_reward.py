@@ -47,7 +47,7 @@ class ClassifierScorer:
 
         scene = episode.scene
         self._camera = OverheadCamera(scene.camera, scene.table, seed=episode.scene_seed)
-        self._table_to_pixel = self._camera.homography_table_to_pixel()
+        self._table_to_pixel = self._camera.homography_table_to_pixel
         box = next(o for o in scene.objects if o.id == episode.object_id)
         if self.spec.mode == "transport":
             centre, heading = episode.goal.goal_xy, 0.0
