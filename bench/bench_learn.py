@@ -36,7 +36,7 @@ from lfdc.dsl.taskfile import load_task
 from lfdc.files import atomic_write_text
 from lfdc.skills_lib.learned.config import LearnConfig, config_for_reward
 from lfdc.skills_lib.learned.evaluate import evaluate, sb3_policy
-from lfdc.skills_lib.learned.learn import CURVE_FILE, make_env, train
+from lfdc.skills_lib.learned.learn import CURVE_FILE, judging_env, make_env, train
 from lfdc.skills_lib.learned.spec import ContactSpec, contact_spec, learn_entries
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -129,7 +129,7 @@ def learn_one(
         compile_cache=work / "compiled",
     )
     train_s = time.perf_counter() - t0
-    learned = evaluate(make_env(spec, config, scorer), sb3_policy(result.model), seeds)
+    learned = evaluate(judging_env(spec, config), sb3_policy(result.model), seeds)
     return {
         "config": config.to_json(),
         "demos": {"count": len(result.demos), "transitions": result.demo_transitions},

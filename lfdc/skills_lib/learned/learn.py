@@ -15,7 +15,7 @@ import csv
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -41,7 +41,7 @@ from lfdc.skills_lib.learned.evaluate import (
 )
 from lfdc.skills_lib.learned.scenes import ScreenedScenes, screen_scenes
 from lfdc.skills_lib.learned.selection import BestPolicy
-from lfdc.skills_lib.learned.spec import ContactSpec
+from lfdc.skills_lib.learned.spec import ContactSpec, RewardMode
 
 if TYPE_CHECKING:
     from stable_baselines3 import SAC
@@ -114,6 +114,14 @@ def make_env(
         scene_pool=scene_pool,
         pool_fraction=config.hard_fraction,
     )
+
+
+def judging_env(spec: ContactSpec, config: LearnConfig) -> ContactEnv:
+    """The env that scores a policy: ``config``'s prior and action repeat, episodes ended
+    on the tracked goal held (as the runtime skill ends), never on C(I): a success is the
+    family's check either way, and rendering every frame for C would cost ~20 ms a step."""
+    reward: RewardMode = "ik" if config.reward in ("full", "classifier") else config.reward
+    return make_env(spec, replace(config, reward=reward))
 
 
 def _vec_env(
@@ -292,7 +300,7 @@ def train(
         model.replay_buffer.set_demos(demo)  # type: ignore[union-attr]
         _set_logger(model, run_dir)
         budget = _Budget(config, state, run_key)
-        best = BestPolicy(make_env(spec, config, scorer_dir), config, run_dir, select_seeds)
+        best = BestPolicy(judging_env(spec, config), config, run_dir, select_seeds)
         if not budget.spent(model.num_timesteps):
             try:
                 model.learn(
@@ -339,7 +347,7 @@ def _finish(
     scorer_dir: Path | None,
 ) -> LearnResult:
     seeds = [EVAL_SEED_BASE + i for i in range(config.eval_scenes)]
-    env = make_env(spec, config, scorer_dir)
+    env = judging_env(spec, config)
     evaluation = evaluate(env, sb3_policy(model), seeds)
     prior_eval = evaluate(env, None, seeds) if config.prior else None
     return LearnResult(
@@ -358,4 +366,4 @@ def _finish(
     )
 
 
-__all__ = ["CURVE_FILE", "LearnResult", "make_env", "train"]
+__all__ = ["CURVE_FILE", "LearnResult", "judging_env", "make_env", "train"]
