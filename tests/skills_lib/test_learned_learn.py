@@ -66,8 +66,9 @@ def test_demos_are_read_from_the_video_through_the_compiler(spec: ContactSpec, d
 def test_a_short_sac_run_raises_the_return_over_a_random_policy(
     spec: ContactSpec, demos: Path, tmp_path: Path
 ) -> None:
-    # Direct wheel control (no prior to lean on): what SAC learns is all its own.
-    config = replace(TINY, prior=False, max_steps=1500, budget_s=600.0)
+    # Direct wheel control (no prior to lean on): what SAC learns is all its own. The last
+    # policy is the one tested (no selection: with nothing succeeding yet it keeps the start).
+    config = replace(TINY, prior=False, max_steps=1500, budget_s=600.0, select_scenes=0)
     result = train(spec, config, tmp_path / "run", demos_dir=demos)
     env = ContactEnv(spec, prior=False)
     learned = evaluate(env, sb3_policy(result.model), SCENES)
