@@ -319,7 +319,7 @@ def train(
         best.restore(model)
     finally:
         env.close()
-    result = _finish(model, spec, config, budget, run_dir, sources, demo, state, scorer_dir)
+    result = _finish(model, spec, config, budget, run_dir, sources, demo, state)
     result.selected_at_steps = best.env_steps
     result.screened = screened
     return result
@@ -344,7 +344,6 @@ def _finish(
     sources: list[DemoSource],
     demo: Any,
     state: RunState | None,
-    scorer_dir: Path | None,
 ) -> LearnResult:
     seeds = [EVAL_SEED_BASE + i for i in range(config.eval_scenes)]
     env = judging_env(spec, config)
