@@ -41,6 +41,7 @@ class LearnConfig:
     gamma: float = 0.99
     buffer_size: int = 300_000
     learning_starts: int = 500  # online transitions before the first update
+    actor_warmup_steps: int = 0  # gradient steps that train the critic alone (sac.py)
     # SB3 starts the entropy weight at 1, which outweighs these rewards (~0.01 a step)
     # for the whole of a short budget; start at 0.05, still tuned automatically.
     ent_coef: str = "auto_0.05"
@@ -52,6 +53,10 @@ class LearnConfig:
     # (0 scenes: keep the last one).
     select_scenes: int = 10
     select_every_s: float = 60.0
+    # Screen this many training scenes with the prior alone first (0: none); then train on
+    # the ones it failed hard_fraction of the time and select on others (scenes.py).
+    hard_scenes: int = 0
+    hard_fraction: float = 0.5
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
