@@ -77,7 +77,7 @@ def sweep(
     if n_points > MAX_POINTS:
         raise LfdcError(f"the grid has {n_points} points; at most {MAX_POINTS}")
     sensing_kind, fault_kinds = _sensing_and_faults(sensing, faults)
-    registry = _require_skills(_load_first(task_file), task_file, skills_dir)
+    registry = _require_skills(_load_first(task_file, skills_dir), task_file, skills_dir)
     points = build_grid(task_file, axes, counts, registry)
     backend = backend_from_options(ray, workers)
     connect_backend(backend)
@@ -102,10 +102,10 @@ def _product(sizes: Any) -> int:
     return n
 
 
-def _load_first(task_file: Path) -> Any:
+def _load_first(task_file: Path, skills_dir: Path | None) -> Any:
     from lfdc.cli.run_commands import _load_checked
 
-    return _load_checked(task_file)
+    return _load_checked(task_file, skills_dir)
 
 
 def _write(results: dict[str, Any], points: list[Any], out: Path) -> None:
