@@ -74,13 +74,12 @@ def test_physically_absurd_task_is_refused_by_every_command(
 @pytest.mark.parametrize("name", sorted(task_cases.YAML_BOMBS))
 @FEW
 @given(rng=RANDOMS)
-def test_yaml_bomb_is_refused_quickly(
+def test_yaml_bomb_is_refused_before_it_expands(
     name: str, rng: random.Random, world: dict[str, Path]
 ) -> None:
-    cases = task_cases.bomb_case(rng, _fresh(world, "bomb"), name)
-    outcomes = [run_case(c) for c in cases]
-    assert all(o.ok for o in outcomes), "\n\n".join(o.describe() for o in outcomes if not o.ok)
-    assert outcomes[0].seconds < 1.0, outcomes[0].describe()  # validate: well under a second
+    # Refused by every command within the case bound (a bomb expanded takes minutes and
+    # gigabytes); how fast is bench_fuzz's to say (slowest case), not a timed unit test.
+    _check(task_cases.bomb_case(rng, _fresh(world, "bomb"), name))
 
 
 def test_inputs_that_are_no_file_are_refused(world: dict[str, Path]) -> None:

@@ -1,49 +1,76 @@
-"""The method's learning step for contact rows, through ``lfdc learn`` once it exists.
+"""The contact rows of Tables I and II: learn the row's skill once per reward, then run it.
 
-The command is run as a user would run it (a subprocess, into a skill store in the run's
-folder), so the harness depends on its command line only; a failure becomes the row's
-"cannot run yet" reason rather than a crash of the whole run.
+A transport or rotate row is compiled from its demo like every row. The extra demos the
+learner reads (50, as in the paper) are recorded once per family; then the skill the task
+file's ``learn:`` names is learned once per reward at one budget (``full`` is the method,
+``naive`` the naive-SAC baseline with a hand-made dense reward and no prior, demos or
+classifier, ``ik`` and ``classifier`` Table II's ablations), each through its own copy of the
+task file into the run's skill store (so each gets its own version), and each copy is
+evaluated on the row's scenes as ``lfdc eval`` would: approach, contact, the learned skill,
+detach. A learning failure becomes that part's "cannot run" reason, not a crash of the run.
 """
 
 from __future__ import annotations
 
-import subprocess
-import sys
+import shutil
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from lfdc.skills_lib.registry import SkillRegistry
 
-# --quick: seconds of learning per skill (the full run gives the method 30 minutes).
-QUICK_LEARN_S = 20.0
-FULL_LEARN_S = 30 * 60.0
-# Extra demonstrations recorded for the learner, as in the paper (50 for a contact task).
-QUICK_DEMOS = 3
-FULL_DEMOS = 50
+# Which reward each part of the tables learns with.
+REWARD_OF_PART: dict[str, str] = {
+    "method": "full",
+    "baseline": "naive",
+    "ik_only": "ik",
+    "classifier_only": "classifier",
+}
+# The extra demos are recorded on seeds EXTRA_DEMO_SEED + i, never the compiled demo's.
+EXTRA_DEMO_SEED = 10_000
 
 
-def learn(task_file: Path, skills_dir: Path, quick: bool, seed: int) -> str | None:
-    """Record the extra demos, then learn the task's ``learn:`` skills into ``skills_dir``;
-    None on success, else why not."""
-    from lfdc.dsl.taskfile import load_task
+@dataclass(frozen=True)
+class LearnBudget:
+    """What each contact skill gets: wall clock, trainer settings, extra demos."""
 
-    budget_s = QUICK_LEARN_S if quick else FULL_LEARN_S
-    family = load_task(task_file).task.family or ""
-    demos = skills_dir.parent / f"demos_{family}"
-    record = [sys.executable, "-m", "lfdc", "demo", "record", family, "-o", str(demos)]
-    record += ["--count", str(QUICK_DEMOS if quick else FULL_DEMOS), "--seed", str(seed)]
-    proc = subprocess.run(record, capture_output=True, text=True, timeout=3600)
-    if proc.returncode != 0:
-        last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
-        return f"recording the extra demos failed (exit {proc.returncode}): {last}"
-    cmd = [sys.executable, "-m", "lfdc", "learn", str(task_file), "--skills", str(skills_dir)]
-    cmd += ["--demos", str(demos), "--seed", str(seed), "--budget", f"{budget_s:g}s"]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=budget_s * 4 + 600)
-    if proc.returncode != 0:
-        last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
-        return f"`{' '.join(cmd[2:])}` failed (exit {proc.returncode}): {last}"
-    return None
+    budget_s: float
+    demos: int
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"budget_s": self.budget_s, "demos": self.demos, "overrides": dict(self.overrides)}
+
+
+# The paper's budget per task: 30 minutes of learning, 50 extra demos, the kept settings.
+FULL_LEARN = LearnBudget(30 * 60.0, 50)
+# --quick: a step cap (the same steps on any machine, so the same skill and the same
+# trials), one env, no policy selection: it exercises every part, it does not learn.
+QUICK_LEARN = LearnBudget(
+    600.0,
+    3,
+    {
+        "max_steps": 300,
+        "n_envs": 1,
+        "vec": "dummy",
+        "learning_starts": 100,
+        "select_scenes": 0,
+        "eval_scenes": 2,
+    },
+)
+
+
+def record_extra_demos(family: str, count: int, folder: Path) -> Path:
+    """``count`` successful demos of ``family`` in ``folder``, as ``lfdc demo record
+    --count`` makes them (those already there are kept)."""
+    from lfdc.sim.demonstrators.record import record_successful_demos
+
+    folder.mkdir(parents=True, exist_ok=True)
+    record_successful_demos(family, count, EXTRA_DEMO_SEED, None, folder, reuse=True)
+    return folder
 
 
 def registry_for(skills_dir: Path) -> SkillRegistry:
@@ -51,3 +78,54 @@ def registry_for(skills_dir: Path) -> SkillRegistry:
     from lfdc.skills_lib.store import SkillStore, registry_with_store
 
     return registry_with_store(SkillStore(skills_dir))
+
+
+def learn_part(
+    task_file: Path,
+    reward: str,
+    demos: Path,
+    skills_dir: Path,
+    budget: LearnBudget,
+    seed: int,
+    evaluate_task: Callable[[Path, SkillRegistry], dict[str, Any]],
+) -> dict[str, Any]:
+    """Learn ``task_file``'s skills with ``reward`` (into a copy of the file beside it, whose
+    reference is updated), then evaluate that copy; a ``cannot run`` part on a user error."""
+    from lfdc.errors import LfdcError
+    from lfdc.skills_lib.learned.learn_task import learn_task
+    from lfdc.skills_lib.store import SkillStore
+
+    copy = task_file.with_name(f"{task_file.stem}_{reward}.yaml")
+    shutil.copyfile(task_file, copy)
+    t0 = time.perf_counter()
+    try:
+        records = learn_task(
+            copy,
+            demos,
+            SkillStore(skills_dir),
+            budget_s=budget.budget_s,
+            reward=reward,
+            seed=seed,
+            overrides=budget.overrides,
+        )
+    except LfdcError as exc:
+        return {"status": "cannot run yet", "reason": f"lfdc learn: {exc}", "success_rate": None}
+    learned = [{"skill": r.ref, "reward": reward, **r.result.metrics()} for r in records]
+    wall_s = round(time.perf_counter() - t0, 1)
+    return {
+        **evaluate_task(copy, registry_for(skills_dir)),
+        "task_file": copy.name,
+        "learned": learned,
+        "learn_wall_s": wall_s,
+    }
+
+
+__all__ = [
+    "FULL_LEARN",
+    "QUICK_LEARN",
+    "REWARD_OF_PART",
+    "LearnBudget",
+    "learn_part",
+    "record_extra_demos",
+    "registry_for",
+]

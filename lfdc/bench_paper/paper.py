@@ -1,10 +1,13 @@
 """``lfdc bench paper``: every row of the paper's Tables I and II, method against baseline.
 
-Per row: the family's demonstration is recorded (3 robots) and compiled by ``lfdc
-compile``'s pipeline, the method is evaluated on randomised scenes, and the fair naive-SAC
-baseline (three training seeds) on the very same scenes. Rows whose parts are not in this
-build (``lfdc learn``, the stored transport skill) are kept with ``status: cannot run yet``
-and the reason, so the tables always have every row.
+Per row: the family's demonstration is recorded (behaviour tasks with 3 robots, contact
+tasks with the family's own) and compiled by ``lfdc compile``'s pipeline, and the method is
+evaluated on randomised scenes, the baseline on the very same scenes. Behaviour rows: the
+fair naive-SAC baseline of ``baseline_fair`` (three training seeds). Contact rows
+(``learning``): the skill learned with each reward of Table II, the naive reward being the
+baseline. Colour sorting runs the transport skill the run stored, training nothing. A part
+that cannot run keeps its row with ``status: cannot run yet`` and the reason, so the
+tables always have every row.
 """
 
 from __future__ import annotations
@@ -14,9 +17,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-from lfdc.bench_paper import capabilities as caps
 from lfdc.bench_paper.baseline_fair import (
     FULL_BUDGET,
     QUICK_BUDGET,
@@ -25,9 +27,9 @@ from lfdc.bench_paper.baseline_fair import (
     summarise,
     train_and_eval,
 )
+from lfdc.bench_paper.learning import FULL_LEARN, QUICK_LEARN, LearnBudget
 from lfdc.bench_paper.provenance import provenance
 from lfdc.bench_paper.tables import (
-    ABLATIONS,
     DEMO_ROBOTS,
     ROW_SEED_STRIDE,
     TABLE_I,
@@ -36,12 +38,23 @@ from lfdc.bench_paper.tables import (
 )
 from lfdc.runtime.backend import Backend, StartMethod, run_jobs
 
+if TYPE_CHECKING:
+    from lfdc.skills_lib.registry import SkillRegistry
+
 Sensing = Literal["camera", "state"]
 RESULTS_FORMAT = "lfdc-bench-paper/1"
 # --quick: trials per row (the full run's default is the paper's 30).
 QUICK_TRIALS = 4
 # The paper's trials per row.
 FULL_TRIALS = 30
+BEHAVIOUR_FAMILIES: tuple[str, ...] = tuple(
+    dict.fromkeys(r.family for r in TABLE_I if r.needs is None)
+)
+LEARN_SEED = 0  # SAC, training scenes and classifier (lfdc learn's default)
+BASELINE_SORTING_MISSING = (
+    "no naive-SAC env for colour sorting: the hand-made-reward baseline covers the behaviour "
+    "tasks and the single contact skills"
+)
 
 
 @dataclass(frozen=True)
@@ -59,7 +72,13 @@ class PaperConfig:
 
     @property
     def budget(self) -> FairBudget:
+        """Each behaviour-row baseline training's."""
         return QUICK_BUDGET if self.quick else FULL_BUDGET
+
+    @property
+    def learn(self) -> LearnBudget:
+        """Each contact skill's, whatever its reward."""
+        return QUICK_LEARN if self.quick else FULL_LEARN
 
     def backend(self, start_method: StartMethod | None = None) -> Backend:
         """Where the rows' trials and trainings run."""
@@ -70,42 +89,23 @@ def _cannot(reason: str) -> dict[str, Any]:
     return {"status": "cannot run yet", "reason": reason, "success_rate": None}
 
 
-def _compile_demos(families: list[str], cfg: PaperConfig, log: Callable[[str], None]) -> dict:
-    """Record and compile one demo per family; the task files are kept in ``out/tasks``."""
+def _compile_demo(
+    family: str, cfg: PaperConfig, folder: Path, registry: SkillRegistry | None = None
+) -> tuple[Path, str]:
+    """Record ``family``'s demo (the first that succeeds from ``demo_seed`` on, as ``lfdc demo
+    record --count 1``) and compile it, against ``registry``'s skills, into ``out/tasks``;
+    behaviour demos have DEMO_ROBOTS robots, contact demos the family's own."""
     from lfdc.compiler.compile import compile_video
-    from lfdc.sim.demonstrators.record import record_demo
+    from lfdc.sim.demonstrators.record import record_successful_demos
 
+    robots = DEMO_ROBOTS if family in BEHAVIOUR_FAMILIES else None
+    [video] = record_successful_demos(family, 1, cfg.demo_seed, robots, folder)
     tasks = cfg.out / "tasks"
     tasks.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="lfdc_bench_demo_") as tmp:
-        compiled = {}
-        for family in families:
-            t0 = time.perf_counter()
-            video = record_demo(family, cfg.demo_seed, DEMO_ROBOTS, Path(tmp) / f"{family}.mp4")
-            path = compile_video(video).save(tasks / f"{family}.yaml")
-            compiled[family] = {"task_file": path, "compile_wall_s": time.perf_counter() - t0}
-            log(f"compiled {family} from a {DEMO_ROBOTS}-robot demo (seed {cfg.demo_seed})")
-    return compiled
+    return compile_video(video, registry=registry).save(tasks / f"{family}.yaml"), video.name
 
 
-def _method(row: TableRow, task_file: Path, seed: int, cfg: PaperConfig) -> dict[str, Any]:
-    from lfdc.bench_paper.learning import learn, registry_for
-    from lfdc.dsl.taskfile import load_task
-    from lfdc.runtime.evaluate import evaluate
-
-    task = load_task(task_file).task
-    kwargs: dict[str, Any] = {}
-    if caps.eval_sensing_available():
-        kwargs["sensing"] = cfg.sensing
-    if task.learn:
-        skills = cfg.out / "skills"
-        why = learn(task_file, skills, cfg.quick, cfg.demo_seed)
-        if why is not None:
-            return _cannot(why)
-        kwargs["registry"] = registry_for(skills)
-    report = evaluate(
-        task, trials=cfg.trials, seed=seed, robots=row.robots, backend=cfg.backend(), **kwargs
-    )
+def _ran(report: Any) -> dict[str, Any]:
     return {
         "status": "ran",
         "success_rate": round(report.success_rate, 4),
@@ -113,6 +113,75 @@ def _method(row: TableRow, task_file: Path, seed: int, cfg: PaperConfig) -> dict
         "wall_s": round(report.wall_s, 2),
         "trials": [t.to_json() for t in report.trials],
     }
+
+
+def _evaluator(
+    row: TableRow, seed: int, cfg: PaperConfig
+) -> Callable[[Path, SkillRegistry | None], dict[str, Any]]:
+    """Runs a task file on the row's scenes, as ``lfdc eval`` does."""
+
+    def evaluate_task(task_file: Path, registry: SkillRegistry | None = None) -> dict[str, Any]:
+        from lfdc.dsl.taskfile import load_task
+        from lfdc.runtime.evaluate import evaluate
+
+        task = load_task(task_file).task
+        report = evaluate(
+            task,
+            trials=cfg.trials,
+            seed=seed,
+            robots=row.robots,
+            backend=cfg.backend(),
+            registry=registry,
+            sensing=cfg.sensing,
+        )
+        return _ran(report)
+
+    return evaluate_task
+
+
+def _contact_parts(
+    row: TableRow, task_file: Path, seed: int, cfg: PaperConfig, log: Callable[[str], None]
+) -> dict[str, dict[str, Any]]:
+    """The row's skill learned with each reward of REWARD_OF_PART, each then evaluated."""
+    from lfdc.bench_paper.learning import REWARD_OF_PART, learn_part, record_extra_demos
+
+    demos = record_extra_demos(row.family, cfg.learn.demos, cfg.out / "demos" / row.family)
+    parts = {}
+    for part, reward in REWARD_OF_PART.items():
+        parts[part] = learn_part(
+            task_file, reward, demos, cfg.out / "skills", cfg.learn, LEARN_SEED,
+            _evaluator(row, seed, cfg),
+        )  # fmt: skip
+        log(f"{row.label}: {part} ({reward} reward) {_rate(parts[part])}")
+    return parts
+
+
+def _rate(part: dict[str, Any]) -> str:
+    if part.get("status") != "ran":
+        return f"cannot run: {part.get('reason', '')}"
+    return f"{part['success_rate']:.0%}"
+
+
+def _sorting(row: TableRow, seed: int, cfg: PaperConfig, folder: Path) -> dict[str, Any]:
+    """Colour sorting from its demo compiled against the run's store: nothing is trained."""
+    from lfdc.bench_paper.learning import registry_for
+    from lfdc.dsl.taskfile import load_task
+
+    skills = cfg.out / "skills"
+    registry = registry_for(skills) if skills.is_dir() else None
+    task_file, video = _compile_demo(row.family, cfg, folder, registry)
+    task = load_task(task_file).task
+    made = {"task_file": str(task_file.relative_to(cfg.out)), "demo_video": video}
+    if task.learn:
+        wanted = ", ".join(e.skill for e in task.learn)
+        return {
+            **_cannot(
+                f"the task compiled from the demo lists {wanted} to learn (no skill in the "
+                "run's store takes its pushes), and this row trains nothing"
+            ),
+            **made,
+        }
+    return {**_evaluator(row, seed, cfg)(task_file, registry), **made}
 
 
 def _baselines(rows: list[tuple[TableRow, int]], cfg: PaperConfig) -> dict[str, dict]:
@@ -136,60 +205,60 @@ def _baselines(rows: list[tuple[TableRow, int]], cfg: PaperConfig) -> dict[str, 
     return out
 
 
-def _ablations(row: TableRow) -> dict[str, Any]:
-    paper = TABLE_II[row.family]
-    return {
-        name: {**_cannot(caps.LEARN_MISSING), "paper_success_rate": paper[name]}
-        for name in ABLATIONS
-    }
-
-
 def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str, Any]:
     """Run every row and return the results document (the caller writes it)."""
     from lfdc.bench_paper.replay import record_replay
 
     t0 = time.perf_counter()
     made = provenance()  # before any work: the commit and tree the run starts from
-    learn = caps.learn_command_available()
-    runnable = [r for r in TABLE_I if r.needs is None or learn]
-    compiled = _compile_demos(list(dict.fromkeys(r.family for r in runnable)), cfg, log)
     seeds = {row.key: cfg.seed + ROW_SEED_STRIDE * k for k, row in enumerate(TABLE_I)}
     rows: list[dict[str, Any]] = []
-    for row in TABLE_I:
-        entry: dict[str, Any] = {
-            "key": row.key,
-            "family": row.family,
-            "robots": row.robots,
-            "label": row.label,
-            "eval_seed": seeds[row.key],
-            "trials": cfg.trials,
-            "paper": {"method": row.paper_method, "baseline": row.paper_baseline},
-        }
-        if row.family in compiled:
-            entry["task_file"] = str(compiled[row.family]["task_file"].relative_to(cfg.out))
-            entry["method"] = _method(row, compiled[row.family]["task_file"], seeds[row.key], cfg)
-            log(f"{row.label}: method {entry['method']['success_rate']:.0%}")
-        else:
-            why = caps.TRANSPORT_SKILL_MISSING if row.needs == "transport_skill" else None
-            entry["method"] = _cannot(why or caps.LEARN_MISSING)
-        if row.needs is not None:
-            entry["baseline"] = _cannot(caps.BASELINE_CONTACT_MISSING)
-        rows.append(entry)
+    table_ii: dict[str, dict[str, Any]] = {}
+    compiled: dict[str, tuple[Path, str]] = {}
+    with tempfile.TemporaryDirectory(prefix="lfdc_bench_demo_") as tmp:
+        for row in TABLE_I:
+            entry: dict[str, Any] = {
+                "key": row.key,
+                "family": row.family,
+                "robots": row.robots,
+                "label": row.label,
+                "eval_seed": seeds[row.key],
+                "trials": cfg.trials,
+                "paper": {"method": row.paper_method, "baseline": row.paper_baseline},
+            }
+            if row.needs == "transport_skill":
+                entry["method"] = _sorting(row, seeds[row.key], cfg, Path(tmp))
+                entry["baseline"] = _cannot(BASELINE_SORTING_MISSING)
+                rows.append(entry)
+                continue
+            if row.family not in compiled:
+                compiled[row.family] = _compile_demo(row.family, cfg, Path(tmp))
+                log(f"compiled {row.family} from {compiled[row.family][1]}")
+            task_file, entry["demo_video"] = compiled[row.family]
+            entry["task_file"] = str(task_file.relative_to(cfg.out))
+            if row.needs == "learn":
+                parts = _contact_parts(row, task_file, seeds[row.key], cfg, log)
+                entry["method"], entry["baseline"] = parts["method"], parts["baseline"]
+                paper = TABLE_II[row.family]
+                table_ii[row.family] = {
+                    name: {**parts["method" if name == "full" else name], "paper_success_rate": p}
+                    for name, p in paper.items()
+                }
+            else:
+                entry["method"] = _evaluator(row, seeds[row.key], cfg)(task_file)
+            log(f"{row.label}: method {_rate(entry['method'])}")
+            rows.append(entry)
     behaviour = [(r, seeds[r.key]) for r in TABLE_I if r.needs is None]
     for key, result in _baselines(behaviour, cfg).items():
         entry = next(e for e in rows if e["key"] == key)
         entry["baseline"] = result
         log(f"{entry['label']}: baseline {result['success_rate']:.0%} (3 seeds)")
     videos = {}
-    for family, info in compiled.items():
+    for family in BEHAVIOUR_FAMILIES:
         first = next(e for e in rows if e["family"] == family)
         path = cfg.out / "videos" / f"{family}.mp4"
-        videos[family] = str(
-            record_replay(info["task_file"], first["eval_seed"], first["robots"], path).relative_to(
-                cfg.out
-            )
-        )
-    table_ii = {r.family: _ablations(r) for r in TABLE_I if r.family in TABLE_II}
+        replay = record_replay(compiled[family][0], first["eval_seed"], first["robots"], path)
+        videos[family] = str(replay.relative_to(cfg.out))
     return {
         "format": RESULTS_FORMAT,
         **made,
@@ -205,21 +274,11 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
             "method and baseline alike",
             "baseline_budget": cfg.budget.to_json(),
             "baseline_train_seeds": list(TRAIN_SEEDS),
+            "contact_learning": {**cfg.learn.to_json(), "seed": LEARN_SEED},
         },
-        "sensing": _sensing_note(cfg.sensing),
-        "learn_available": learn,
+        "sensing": {"mode": cfg.sensing, "note": "passed to lfdc eval"},
         "table_i": rows,
         "table_ii": table_ii,
         "videos": videos,
         "wall_s": round(time.perf_counter() - t0, 1),
-    }
-
-
-def _sensing_note(asked: Sensing) -> dict[str, str]:
-    if caps.eval_sensing_available():
-        return {"mode": asked, "note": "passed to lfdc eval"}
-    return {
-        "mode": "state",
-        "asked": asked,
-        "note": "lfdc eval has no --sensing in this build: the method reads the simulator's state",
     }

@@ -69,8 +69,7 @@ def record(
         TimeRemainingColumn,
     )
 
-    from lfdc.sim.demonstrators.record import record_demo, run_demo
-    from lfdc.sim.generate import generate_scene
+    from lfdc.sim.demonstrators.record import record_demo, record_successful_demos
     from lfdc.sim.scene import EffectsSpec
 
     effects = EffectsSpec(seed=seed) if clean else None
@@ -100,7 +99,6 @@ def record(
         from lfdc.files import cannot_write
 
         raise cannot_write(out, exc) from None
-    done, candidate = 0, seed
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
@@ -109,26 +107,9 @@ def record(
     )
     with Progress(*columns) as bar:
         job = bar.add_task(f"recording {task}", total=count)
-        while done < count:
-            if candidate - seed > 4 * count + 20:
-                raise LfdcError(
-                    f"{task}: too many failed demonstrations; recorded {done} of {count}"
-                )
-            scene = generate_scene(task, candidate, robots)
-            # A botched demonstration is redone with the next seed, as a person would redo it.
-            if run_demo(scene, candidate).success:
-                fx = EffectsSpec(seed=candidate) if clean else None
-                record_demo(
-                    task,
-                    candidate,
-                    robots,
-                    out / f"{task}_{candidate:05d}.mp4",
-                    effects=fx,
-                    scene=scene,
-                )
-                done += 1
-                bar.advance(job)
-            candidate += 1
+        record_successful_demos(
+            task, count, seed, robots, out, clean=clean, on_recorded=lambda _: bar.advance(job)
+        )
     typer.echo(f"wrote {count} demonstrations to {out}")
 
 

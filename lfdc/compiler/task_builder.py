@@ -75,6 +75,8 @@ class TaskBuilder:
     def features_at(self, frame: int) -> list[RobotFeatures]:
         sig, out = self.sig, []
         for j, rid in enumerate(sig.robot_ids):
+            if self.names.roles and rid not in self.names.roles:
+                continue  # a robot no role holds (it never pushed): no part of the task is it
             xy, th = sig.robot_xy[frame, j], float(sig.robot_theta[frame, j])
             rot = np.array([[math.cos(th), math.sin(th)], [-math.sin(th), math.cos(th)]])
             feat: dict = {"robot": rid, "role": self.names.roles.get(rid)}

@@ -260,3 +260,16 @@ def test_the_camera_profile_says_how_big_the_robots_are(compiled: dict, tmp_path
     shrink = default.signals.gap[far] - bigger.signals.gap[far]
     assert shrink.min() >= 0.005 - 1e-9 and shrink.max() <= 0.005 * math.sqrt(2) + 1e-9
     assert "robot_size_m: 0.05" in bigger.save(tmp_path / "task.yaml").read_text()
+
+
+def test_a_botched_demo_still_compiles_to_a_valid_file(demo_video, tmp_path: Path) -> None:
+    """Rotate seed 1's demonstrator fails (one robot never reaches the box and the turn is
+    not finished): the compiler writes what it saw, a one-pusher task with no feature of the
+    robot that holds no role, where it used to fail its own check ('this is a bug')."""
+    video = demo_video("object_rotate", 1)
+    assert not DemoGroundTruth.load(truth_path_for(video)).success
+    result = compile_video(video)
+    [role] = result.task.entities.roles
+    assert role.demo_robots == [0]
+    assert {f.robot for kp in result.task.keypoints for f in kp.features} == {0}
+    assert validate_task_file(result.save(tmp_path / "t.yaml")) == []

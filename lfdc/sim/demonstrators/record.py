@@ -320,3 +320,40 @@ def record_demo(
         tmp.with_name(tmp.name + ".truth.json").unlink(missing_ok=True)
         raise
     return out
+
+
+def record_successful_demos(
+    task: str,
+    count: int,
+    seed: int,
+    robots: int | None,
+    folder: Path,
+    *,
+    clean: bool = False,
+    reuse: bool = False,
+    on_recorded: Callable[[Path], None] | None = None,
+) -> list[Path]:
+    """Record ``count`` demos of ``task`` into ``folder`` from seed ``seed`` on; a botched
+    demonstration is redone with the next seed, as a person would redo it.
+
+    ``reuse``: a video already in ``folder`` for a seed whose demonstration succeeds is
+    kept, so a rerun records only what is missing. Too many failures is a user error.
+    """
+    paths: list[Path] = []
+    candidate = seed
+    while len(paths) < count:
+        if candidate - seed > 4 * count + 20:
+            raise LfdcError(
+                f"{task}: too many failed demonstrations; recorded {len(paths)} of {count}"
+            )
+        scene = generate_scene(task, candidate, robots)
+        if run_demo(scene, candidate).success:
+            out = folder / f"{task}_{candidate:05d}.mp4"
+            if not (reuse and out.exists()):
+                fx = EffectsSpec(seed=candidate) if clean else None
+                record_demo(task, candidate, robots, out, effects=fx, scene=scene)
+            paths.append(out)
+            if on_recorded is not None:
+                on_recorded(out)
+        candidate += 1
+    return paths
