@@ -12,7 +12,10 @@ Issue 18's targets: transport >= 90 %, rotate (180 +/- 2 deg) >= 85 %, within 30
 
 Run: ``python bench/bench_learn.py --budget-min 30``; two tasks at once as two processes
 (``--tasks transport`` and ``--tasks rotate``) update the one JSON under a file lock. Each
-result records its budget and the load average before and after.
+result records its budget and the load average before and after. ``--store DIR`` also puts
+each learned policy into a skill store (as ``lfdc learn`` would), for end-to-end runs
+(``lfdc eval --skills DIR``, ``bench_sensing.py --skills DIR``); a rerun without ``--fresh``
+resumes each run from its checkpoint, so storing what a finished run learned retrains nothing.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from machine import machine_info, utc_now
+from machine import machine_info, provenance, utc_now
 
 from lfdc.dsl.taskfile import load_task
 from lfdc.files import atomic_write_text
@@ -116,8 +119,10 @@ def learn_one(
     scorer: Path | None,
     seeds: list[int],
     work: Path,
+    store: Path | None = None,
 ) -> dict[str, Any]:
-    """Train with ``config`` and play the trial scenes with the policy it keeps."""
+    """Train with ``config`` and play the trial scenes with the policy it keeps (stored
+    into ``store`` when given)."""
     load_before = list(os.getloadavg())
     t0 = time.perf_counter()
     result = train(
@@ -130,7 +135,16 @@ def learn_one(
     )
     train_s = time.perf_counter() - t0
     learned = evaluate(judging_env(spec, config), sb3_policy(result.model), seeds)
+    stored = None
+    if store is not None:
+        from lfdc.skills_lib.learned.skill_folder import store_skill
+        from lfdc.skills_lib.store import SkillStore
+
+        name, _, version = spec.skill.partition("@")
+        extra = {p.name: p for p in sorted(scorer.iterdir()) if p.is_file()} if scorer else {}
+        stored = store_skill(result, SkillStore(store), name, int(version or 1), extra).ref
     return {
+        "stored_as": stored,
         "config": config.to_json(),
         "demos": {"count": len(result.demos), "transitions": result.demo_transitions},
         "train": {
@@ -156,6 +170,7 @@ def bench_task(mode: str, args: argparse.Namespace, work: Path) -> None:
     prior_env = make_env(spec, config_for_reward("ik"))
     prior = evaluate(prior_env, None, seeds)
     head: dict[str, Any] = {
+        **provenance(),
         "task_file": TASKS[mode],
         "budget_min": args.budget_min,
         "trial_seeds": [seeds[0], seeds[-1]],
@@ -180,7 +195,7 @@ def bench_task(mode: str, args: argparse.Namespace, work: Path) -> None:
             shutil.rmtree(run_dir, ignore_errors=True)
         row = learn_one(
             spec, config, run_dir, demos, scorer if reward in ("full", "classifier") else None,
-            seeds, work,
+            seeds, work, args.store,
         )  # fmt: skip
         row["learned_beats_prior"] = row["learned"]["successes"] > prior.successes
         curve = args.out.with_name(f"learn_curve_{mode}_{reward}.csv")
@@ -220,6 +235,7 @@ def main() -> None:
     parser.add_argument("--work", type=Path, default=Path("/tmp/lfdc_bench_learn"))
     parser.add_argument("--fresh", action="store_true", help="ignore a checkpoint of the same run")
     parser.add_argument("--out", type=Path, default=OUT, help="the JSON (smoke runs: elsewhere)")
+    parser.add_argument("--store", type=Path, help="also store each learned skill here")
     args = parser.parse_args()
     for mode in args.tasks:
         bench_task(mode, args, args.work)

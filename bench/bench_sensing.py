@@ -6,8 +6,10 @@ task files, each ``lfdc eval``-style (trial i on scene seed ``seed + i``): camer
 with the default effects and no fault (``--trials``, 30), state sensing (``--trials``), and
 camera sensing under each fault kind (``--fault-trials``; faults are drawn per trial from
 the scene seed, :mod:`lfdc.sim.faults`). Targets (issue 19): camera intruder 3 and 5 robots
->= 97 %, leader follower 100 %. Transport and rotate rows need a learned skill not in main
-yet and are not run.
+>= 97 %, leader follower 100 %. With ``--skills DIR`` (a store holding learned transport and
+rotate skills, e.g. made by ``lfdc learn``) the transport and rotate rows run too, judged
+against their own state-sensing rate (target: within 5 points); ``--contact-only`` runs just
+those and puts them into the existing results file.
 
 Intruder rows are also run with ``variants`` (a moving intruder in half the scenes, see
 :func:`lfdc.sim.families.intruder_attack.moving_intruder`), split into moving and still.
@@ -41,6 +43,8 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = Path(__file__).parent / "results" / "sensing.json"
 CASES = [("intruder_attack", 3, 0.97), ("intruder_attack", 5, 0.97)]
 CASES += [("leader_follower", 3, 1.0), ("leader_follower", 4, 1.0)]
+CONTACT_CASES = [("object_transport", None), ("object_rotate", None)]
+CONTACT_MAX_GAP = 0.05  # camera within 5 points of state sensing
 COST_SEED = 1000
 COST_TARGET_MS = 5.0
 
@@ -108,11 +112,25 @@ def sensing_cost() -> dict:
 
 
 def _row(
-    family: str, n: int, sensing: str, faults: tuple, trials: int, seed: int, variants: bool
+    family: str,
+    n: int | None,
+    sensing: str,
+    faults: tuple,
+    trials: int,
+    seed: int,
+    variants: bool,
+    registry: object = None,
 ) -> dict:
     task = load_task(ROOT / "examples" / f"{family}.yaml").task
     r = evaluate(
-        task, trials=trials, seed=seed, robots=n, sensing=sensing, faults=faults, variants=variants
+        task,
+        trials=trials,
+        seed=seed,
+        robots=n,
+        sensing=sensing,
+        faults=faults,
+        variants=variants,
+        registry=registry,
     )  # type: ignore[arg-type]
     failures = [
         {"scene_seed": t.scene_seed, "outcome": t.outcome, "reason": t.reason}
@@ -139,7 +157,7 @@ def _row(
             m and t.outcome == "success" for m, t in zip(moving, r.trials, strict=True)
         )
     print(
-        f"{family:16s} {n} {sensing:6s} {','.join(faults) or '-':6s} {'V' if variants else ' '} "
+        f"{family:16s} {n or '-'} {sensing:6s} {','.join(faults) or '-':6s} {'V' if variants else ' '} "
         f"{r.successes}/{trials} {r.wall_s:.1f} s",
         flush=True,
     )
@@ -160,8 +178,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fault-trials", type=int, default=10)
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument("--skills", type=Path, help="store with the learned contact skills")
+    parser.add_argument("--contact-only", action="store_true", help="add contact rows only")
     args = parser.parse_args(argv)
     started = utc_now()
+    contact = _contact_rows(args) if args.skills is not None else None
+    if args.contact_only:
+        if contact is None:
+            parser.error("--contact-only needs --skills")
+        doc = json.loads(args.out.read_text())
+        doc.pop("not_run", None)
+        doc["contact"] = contact
+        atomic_write_text(args.out, json.dumps(doc, indent=2) + "\n")
+        print(f"wrote the contact rows into {args.out}")
+        return 0
     cost = sensing_cost()
     print(json.dumps(cost, indent=1), flush=True)
     rows = []
@@ -189,7 +219,11 @@ def main(argv: list[str] | None = None) -> int:
         "seed_derivation": SEED_DERIVATION,
         "fault_derivation": f"each fault kind drawn from default_rng([scene seed, {FAULT_STREAM}, kind index])",
         "task_files": "examples/<family>.yaml",
-        "not_run": "object_transport and object_rotate: they need a learned skill not in main yet",
+        **(
+            {"contact": contact}
+            if contact is not None
+            else {"not_run": "object_transport and object_rotate: no --skills store given"}
+        ),
         "sensing_cost": cost,
         "camera_over_state_wall": round(walls["camera"] / max(walls["state"], 1e-9), 2),
         "rows": rows,
@@ -197,6 +231,28 @@ def main(argv: list[str] | None = None) -> int:
     atomic_write_text(args.out, json.dumps(doc, indent=2) + "\n")
     print(f"wrote {args.out}")
     return 0
+
+
+def _contact_rows(args: argparse.Namespace) -> dict:
+    """Transport and rotate with the store's learned skills, camera and state sensing."""
+    from lfdc.skills_lib.store import SkillStore, registry_with_store
+
+    registry = registry_with_store(SkillStore(args.skills))
+    rows = []
+    for family, n in CONTACT_CASES:
+        pair = {
+            sensing: _row(family, n, sensing, (), args.trials, args.seed, False, registry)
+            for sensing in ("camera", "state")
+        }
+        gap = pair["state"]["success_rate"] - pair["camera"]["success_rate"]
+        pair["camera"]["target"] = f"within {CONTACT_MAX_GAP:.0%} of state sensing"
+        pair["camera"]["met"] = gap <= CONTACT_MAX_GAP + 1e-9
+        rows += [pair["camera"], pair["state"]]
+    skills = [
+        {"ref": s.ref, "files_sha256": s.manifest.files} for s in SkillStore(args.skills).list()
+        if s.manifest.kind == "learned"
+    ]  # fmt: skip
+    return {"measured_utc": utc_now(), "machine": machine_info(), "skills": skills, "rows": rows}
 
 
 if __name__ == "__main__":

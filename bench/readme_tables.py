@@ -207,6 +207,45 @@ def _sorting(d: dict[str, Any]) -> str:
     )
 
 
+def _learn(d: dict[str, Any]) -> str:
+    """Each contact task: the prior alone and each reward's learned policy, same scenes."""
+    parts = []
+    for mode in ("transport", "rotate"):
+        t = d.get(mode)
+        if t is None:
+            continue
+        prior = t["prior_alone"]
+        trials = prior["trials"]
+        rewards = ", ".join(
+            f"{name} {r['learned']['successes']}/{trials} ({r['train']['env_steps']} env steps)"
+            for name, r in t["rewards"].items()
+        )
+        clf = t.get("goal_classifier", {}).get("validation", {}).get("all")
+        seen = (
+            f"; C(I) on unseen demos' frames: accuracy {_pct(clf['accuracy'])}, "
+            f"false positives {_pct(clf['false_positive_rate'])}"
+            if clf
+            else ""
+        )
+        parts.append(
+            f"{mode}, {t['budget_min']:g} min a reward, {t['demos_recorded']} demos, {trials} "
+            f"trials from contact (seeds {t['trial_seeds'][0]}-{t['trial_seeds'][1]}): prior "
+            f"alone {prior['successes']}/{trials}; learned: {rewards or 'none yet'}{seen}"
+        )
+    return "; ".join(parts)
+
+
+def _ray(d: dict[str, Any]) -> str:
+    return (
+        f"{d['trials']} state-sensing intruder trials: pool "
+        f"{' / '.join(f'{w:.1f}' for w in d['pool_wall_s'])} s, local Ray cluster cold "
+        f"{d['ray_cold_wall_s']:.1f} s ({d['ratio_cold']:.2f}x the pool's mean, connect "
+        f"{d['ray_connect_s']:.1f} s of it), warm {d['ray_warm_wall_s']:.1f} s "
+        f"({d['ratio_warm']:.2f}x); target {d['target_ratio']}x; trials identical: "
+        f"{d['identical_trials']}"
+    )
+
+
 SUMMARIES: tuple[tuple[str, str, Callable[[dict[str, Any]], str]], ...] = (
     ("behaviour tasks from one 3-robot demo (`bench_behaviour`)", "behaviour.json", _behaviour),
     ("naive-SAC baseline as first written (`bench_baseline`)", "baseline.json", _baseline),
@@ -222,6 +261,8 @@ SUMMARIES: tuple[tuple[str, str, Callable[[dict[str, Any]], str]], ...] = (
     ("closed-loop sensing, default effects (`bench_sensing`)", "sensing.json", _sensing),
     ("scripted demonstrators (`bench_demonstrators`)", "demonstrators.json", _demonstrators),
     ("colour sorting, no training (`bench_sorting`)", "sorting.json", _sorting),
+    ("learned contact skills (`bench_learn`)", "learn.json", _learn),
+    ("Ray cluster against the process pool (`bench_ray`)", "ray.json", _ray),
 )
 
 
