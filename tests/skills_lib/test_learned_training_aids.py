@@ -88,3 +88,19 @@ def test_the_full_reward_reads_c_of_the_rendered_frame(spec: ContactSpec) -> Non
     p = scorer(env.world.state())  # the same frame: the same scene after the same step
     assert 0.0 < p < 1.0
     assert rewards["full"] - rewards["ik"] == pytest.approx(spec.w1_classifier * p, abs=1e-6)
+
+
+def test_selection_scenes_are_a_plain_sample_of_the_screened_ones(spec: ContactSpec) -> None:
+    """Selection sees failed and passed scenes in their natural proportion (an enriched
+    1:2 split kept policies that traded common scenes for rare ones), never a trained one."""
+    from lfdc.skills_lib.learned.scenes import prior_succeeds, screen_scenes
+
+    screened = screen_scenes(spec, 16, seed=3, select=8)
+    env = ContactEnv(spec, reward="ik", prior=True)
+    assert len(screened.select) == 8
+    assert not set(screened.select) & set(screened.train_hard)
+    assert all(not prior_succeeds(env, s) for s in screened.train_hard)
+    assert all(not prior_succeeds(env, s) for s in screened.select_hard)
+    assert all(prior_succeeds(env, s) for s in screened.select_easy)
+    again = screen_scenes(spec, 16, seed=3, select=8)
+    assert again == screened

@@ -5,7 +5,10 @@ a good prior succeeds on most scenes: uniform scenes spend almost every update w
 is nothing left to learn. The trainer therefore plays the prior alone on ``count`` training
 scenes first, and the residual trains on a mix that over-samples the ones it failed
 (prioritised level replay in spirit: Jiang et al., 2021); the policy kept is the one that
-does best on other screened scenes, failed and passed alike, never on evaluation scenes.
+does best on other screened scenes, never on evaluation scenes. Those selection scenes are
+a plain sample of the screened ones, failed and passed in their natural proportion: an
+earlier split of one failed to two passed scenes picked a policy that traded the common
+scenes for the rare hard ones (transport, 11 minutes: 24/30 against the prior's 27/30).
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from lfdc.sim.generate import TRAIN_SEED_BASE, TRAIN_SEED_SPAN
 from lfdc.skills_lib.learned.env import ContactEnv
 from lfdc.skills_lib.learned.spec import ContactSpec
 
-SELECT_EASY_RATIO = 2  # selection scenes: this many the prior passed per one it failed
+SELECT_SCENES = 40  # screened scenes (not trained on) that pick the policy to keep
 
 
 @dataclass(frozen=True)
@@ -54,20 +57,23 @@ def prior_succeeds(env: ContactEnv, scene_seed: int) -> bool:
             return bool(info.get("is_success", False))
 
 
-def screen_scenes(spec: ContactSpec, count: int, seed: int) -> ScreenedScenes:
-    """Play the prior on ``count`` training scenes (drawn from ``seed``); half the failed
-    ones train, the other half and twice as many passed ones select."""
+def screen_scenes(
+    spec: ContactSpec, count: int, seed: int, select: int = SELECT_SCENES
+) -> ScreenedScenes:
+    """Play the prior on ``count`` training scenes (drawn from ``seed``); every other failed
+    one trains, and the first ``select`` of the rest, in the order drawn, select."""
     rng = np.random.default_rng([seed, 2718])
-    seeds = TRAIN_SEED_BASE + rng.choice(TRAIN_SEED_SPAN, size=count, replace=False)
+    seeds = [
+        int(v) for v in TRAIN_SEED_BASE + rng.choice(TRAIN_SEED_SPAN, size=count, replace=False)
+    ]
     env = ContactEnv(spec, reward="ik", prior=True)
-    hard, easy = [], []
-    for s in (int(v) for v in seeds):
-        (easy if prior_succeeds(env, s) else hard).append(s)
-    select_hard = hard[1::2]
+    passed = {s: prior_succeeds(env, s) for s in seeds}
+    train_hard = [s for s in seeds if not passed[s]][0::2]
+    chosen = [s for s in seeds if s not in train_hard][:select]
     return ScreenedScenes(
-        train_hard=tuple(hard[0::2]),
-        select_hard=tuple(select_hard),
-        select_easy=tuple(easy[: SELECT_EASY_RATIO * max(1, len(select_hard))]),
+        train_hard=tuple(train_hard),
+        select_hard=tuple(s for s in chosen if not passed[s]),
+        select_easy=tuple(s for s in chosen if passed[s]),
         screened=count,
     )
 
