@@ -40,6 +40,10 @@ LEGACY_SEED_MODULUS = 2**32
 MAX_TRIALS = 100_000
 # Most worker processes: far past any machine lfdc runs on, below what exhausts a kernel.
 MAX_WORKERS = 256
+WorkersOption = Annotated[
+    int | None,
+    typer.Option("--workers", min=1, max=MAX_WORKERS, help="processes; default: one per core"),
+]
 # Longest scene `lfdc sim view` renders idle: an hour of video is ~100k frames.
 MAX_VIEW_SECONDS = 3600.0
 # Most SAC environment steps one `lfdc baseline train` takes: ~3 days on 2 cores.

@@ -13,8 +13,8 @@ import typer
 
 from lfdc.cli.options import (
     MAX_TRIALS,
-    MAX_WORKERS,
     SkillsOption,
+    WorkersOption,
     check_outputs,
     ray_option,
     seed_option,
@@ -187,10 +187,7 @@ def eval_(
     json_out: Annotated[
         Path | None, typer.Option("--json", help="write results here (folders created)")
     ] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option("--workers", min=1, max=MAX_WORKERS, help="processes; default: one per core"),
-    ] = None,
+    workers: WorkersOption = None,
     skills_dir: SkillsOption = None,
     sensing: SensingOption = "camera",
     faults: FaultsOption = None,

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from lfdc.cli.options import MAX_TRIALS, MAX_WORKERS, check_outputs, ray_option, seed_option
+from lfdc.cli.options import MAX_TRIALS, WorkersOption, check_outputs, ray_option, seed_option
 from lfdc.cli.run_commands import FaultsOption, SensingOption, SkillsOption, VariantsOption
 from lfdc.robot import MAX_ROBOTS
 
@@ -49,10 +49,7 @@ def sweep(
     out: Annotated[
         Path, typer.Option("--out", "-o", help="folder: sweep.json, sweep.png, tasks/")
     ] = Path("sweep"),
-    workers: Annotated[
-        int | None,
-        typer.Option("--workers", min=1, max=MAX_WORKERS, help="processes; default: one per core"),
-    ] = None,
+    workers: WorkersOption = None,
     skills_dir: SkillsOption = None,
     sensing: SensingOption = "camera",
     faults: FaultsOption = None,
