@@ -195,7 +195,9 @@ def demo_videos(demos_dir: Path) -> list[Path]:
     """The demo videos (``*.mp4``) in ``demos_dir``, sorted by name."""
     if not demos_dir.is_dir():
         raise GoalDataError(f"{demos_dir}: no such demos folder")
-    videos = sorted(p for p in demos_dir.glob("*.mp4") if not p.name.startswith("."))
+    from lfdc.skills_lib.learned.compiled import demo_video_files
+
+    videos = demo_video_files(demos_dir)
     if not videos:
         raise GoalDataError(
             f"{demos_dir}: no demo videos (*.mp4); record some with `lfdc demo record`"

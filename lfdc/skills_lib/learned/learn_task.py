@@ -1,13 +1,16 @@
 """``lfdc learn``'s work: learn every missing skill a task file's ``learn:`` list names.
 
 Per entry: the contact spec from its segment, the goal classifier C(I) when the reward uses
-it (trained from the demo videos, stored with the skill), SAC in a run folder under the
-skills root that a rerun resumes, the skill stored under the first free version, and the
-task file's references to it updated in place (comments kept).
+it (trained from the demo videos, stored with the skill; one per segment, demos and seed, so
+``--reward full`` and ``--reward classifier`` on the same demos share it), SAC in a run
+folder under the skills root that a rerun resumes, the skill stored under the first free
+version, and the task file's references to it updated in place (comments kept).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -54,16 +57,33 @@ def parse_budget(text: str) -> float:
 
 
 def _classifier_dir(
-    demos: Path, task_path: Path, segment_id: str, seed: int, work: Path, compiled: Path
+    demos: Path, task_path: Path, segment_id: str, seed: int, runs: Path, compiled: Path
 ) -> Path:
+    """C(I)'s folder under ``runs``, trained unless one from the same segment (its goal),
+    demo videos (their bytes) and seed is there."""
     from lfdc.skills_lib.learned.classifier_reward import _classifier_modules
 
     _classifier_modules()  # a clear message when the module is not there
+    from lfdc.skills_lib.learned.goal_demo import demo_videos
     from lfdc.skills_lib.learned.goal_training import train_goal_classifier
+    from lfdc.skills_lib.manifest import sha256_file
 
-    folder = work / "classifier"
+    task = load_task(task_path).task
+    segment = next(s for s in task.segments if s.id == segment_id)
+    key = hashlib.sha256(
+        json.dumps(
+            {
+                "task": task.task,
+                "segment": segment_id,
+                "goal": segment.goal.model_dump(mode="json"),
+                "seed": seed,
+                "demos": sorted(sha256_file(v) for v in demo_videos(demos)),
+            },
+            sort_keys=True,
+        ).encode()
+    ).hexdigest()[:12]
+    folder = runs / f"classifier-{key}"
     if not (folder / "classifier.json").exists():
-        task = load_task(task_path).task
         train_goal_classifier(demos, task, segment_id, seed=seed, compile_cache=compiled).save(
             folder
         )
@@ -100,7 +120,9 @@ def learn_task(
         compiled = store.root / RUNS_DIR / COMPILED_DIR
         scorer_dir = None
         if mode in ("full", "classifier"):
-            scorer_dir = _classifier_dir(demos, task_path, spec.segment_id, seed, run_dir, compiled)
+            scorer_dir = _classifier_dir(
+                demos, task_path, spec.segment_id, seed, store.root / RUNS_DIR, compiled
+            )
         progress = on_progress(entry.skill) if on_progress is not None else None
         result = train(
             spec,
