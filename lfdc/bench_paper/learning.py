@@ -92,10 +92,11 @@ def learn_part(
     """Learn ``task_file``'s skills with ``reward`` (into a copy of the file beside it, whose
     reference is updated), then evaluate that copy; a ``cannot run`` part on a user error."""
     from lfdc.errors import LfdcError
+    from lfdc.skills_lib.learned.learn import CURVE_FILE
     from lfdc.skills_lib.learned.learn_task import learn_task
     from lfdc.skills_lib.store import SkillStore
 
-    copy = task_file.with_name(f"{task_file.stem}_{reward}.yaml")
+    copy = task_file.with_name(f"{task_file.stem}_{reward}_seed{seed}.yaml")
     shutil.copyfile(task_file, copy)
     t0 = time.perf_counter()
     try:
@@ -112,6 +113,13 @@ def learn_part(
         return {"status": "cannot run yet", "reason": f"lfdc learn: {exc}", "success_rate": None}
     learned = [{"skill": r.ref, "reward": reward, **r.result.metrics()} for r in records]
     wall_s = round(time.perf_counter() - t0, 1)
+    curves = skills_dir.parent / "curves"
+    curves.mkdir(parents=True, exist_ok=True)
+    for r, entry in zip(records, learned, strict=True):
+        if (r.folder / CURVE_FILE).exists():
+            curve = curves / f"{copy.stem}_{r.ref.replace('@', '_')}.csv"
+            shutil.copyfile(r.folder / CURVE_FILE, curve)
+            entry["curve_csv"] = str(curve.relative_to(skills_dir.parent))
     return {
         **evaluate_task(copy, registry_for(skills_dir)),
         "task_file": copy.name,

@@ -27,7 +27,7 @@ from lfdc.bench_paper.baseline_fair import (
     summarise,
     train_and_eval,
 )
-from lfdc.bench_paper.learning import FULL_LEARN, QUICK_LEARN, LearnBudget
+from lfdc.bench_paper.learning import FULL_LEARN, QUICK_LEARN, LearnBudget, registry_for
 from lfdc.bench_paper.provenance import provenance
 from lfdc.bench_paper.tables import (
     DEMO_ROBOTS,
@@ -74,6 +74,11 @@ class PaperConfig:
     def budget(self) -> FairBudget:
         """Each behaviour-row baseline training's."""
         return QUICK_BUDGET if self.quick else FULL_BUDGET
+
+    @property
+    def baseline_seeds(self) -> tuple[int, ...]:
+        """The naive-SAC baseline's training seeds (--quick: the first only)."""
+        return TRAIN_SEEDS[:1] if self.quick else TRAIN_SEEDS
 
     @property
     def learn(self) -> LearnBudget:
@@ -142,16 +147,28 @@ def _evaluator(
 def _contact_parts(
     row: TableRow, task_file: Path, seed: int, cfg: PaperConfig, log: Callable[[str], None]
 ) -> dict[str, dict[str, Any]]:
-    """The row's skill learned with each reward of REWARD_OF_PART, each then evaluated."""
+    """The row's skill learned with each reward of REWARD_OF_PART, each then evaluated; the
+    baseline (naive reward) with every training seed of the behaviour rows' baseline."""
     from lfdc.bench_paper.learning import REWARD_OF_PART, learn_part, record_extra_demos
 
     demos = record_extra_demos(row.family, cfg.learn.demos, cfg.out / "demos" / row.family)
+    evaluate_task = _evaluator(row, seed, cfg)
     parts = {}
     for part, reward in REWARD_OF_PART.items():
-        parts[part] = learn_part(
-            task_file, reward, demos, cfg.out / "skills", cfg.learn, LEARN_SEED,
-            _evaluator(row, seed, cfg),
-        )  # fmt: skip
+        seeds = cfg.baseline_seeds if part == "baseline" else (LEARN_SEED,)
+        runs = [
+            learn_part(task_file, reward, demos, cfg.out / "skills", cfg.learn, s, evaluate_task)
+            for s in seeds
+        ]
+        failed = [r for r in runs if r.get("status") != "ran"]
+        if part != "baseline":
+            parts[part] = runs[0]
+        elif failed:
+            parts[part] = failed[0]
+        else:
+            parts[part] = summarise(
+                [{**r, "train_seed": s} for r, s in zip(runs, seeds, strict=True)]
+            )
         log(f"{row.label}: {part} ({reward} reward) {_rate(parts[part])}")
     return parts
 
@@ -254,10 +271,16 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
         entry["baseline"] = result
         log(f"{entry['label']}: baseline {result['success_rate']:.0%} (3 seeds)")
     videos = {}
-    for family in BEHAVIOUR_FAMILIES:
+    for family, (task_file, _) in compiled.items():
         first = next(e for e in rows if e["family"] == family)
+        registry, replayed = None, task_file
+        if first["method"].get("status") != "ran":
+            continue
+        if "learned" in first["method"]:  # the method's own copy, with the skill it learned
+            registry = registry_for(cfg.out / "skills")
+            replayed = task_file.with_name(first["method"]["task_file"])
         path = cfg.out / "videos" / f"{family}.mp4"
-        replay = record_replay(compiled[family][0], first["eval_seed"], first["robots"], path)
+        replay = record_replay(replayed, first["eval_seed"], first["robots"], path, registry)
         videos[family] = str(replay.relative_to(cfg.out))
     return {
         "format": RESULTS_FORMAT,
@@ -274,6 +297,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
             "method and baseline alike",
             "baseline_budget": cfg.budget.to_json(),
             "baseline_train_seeds": list(TRAIN_SEEDS),
+            "contact_baseline_train_seeds": list(cfg.baseline_seeds),
             "contact_learning": {**cfg.learn.to_json(), "seed": LEARN_SEED},
         },
         "sensing": {"mode": cfg.sensing, "note": "passed to lfdc eval"},

@@ -58,6 +58,28 @@ def markdown(results: dict[str, Any]) -> str:
             )
     lines += ["", "![success rates](success_rates.png)", "", "## Replays", ""]
     lines += [f"- {family}: [{path}]({path})" for family, path in results["videos"].items()]
+    curves = [
+        (row["label"], learned)
+        for row in results["table_i"]
+        for part in ("method", "baseline")
+        for run in [row[part], *row[part].get("seeds", [])]
+        for learned in run.get("learned", [])
+        if learned.get("curve_csv")
+    ]
+    curves += [
+        (family, learned)
+        for family, conditions in results["table_ii"].items()
+        for name, cond in conditions.items()
+        if name != "full"  # the method's, listed above
+        for learned in cond.get("learned", [])
+        if learned.get("curve_csv")
+    ]
+    if curves:
+        lines += ["", "## Learning curves (train success against env steps and seconds)", ""]
+        lines += [
+            f"- {label}, {c['skill']} ({c['reward']} reward): [{c['curve_csv']}]({c['curve_csv']})"
+            for label, c in curves
+        ]
     lines += ["", f"Total wall time {results['wall_s']:.0f} s.", ""]
     return "\n".join(lines)
 
