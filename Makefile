@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 OUT ?= runs/example
 
-.PHONY: setup test lint demo bench schema
+.PHONY: setup test lint demo bench schema paper-check
 
 setup: $(VENV)/.installed
 
@@ -21,6 +21,10 @@ lint: setup
 
 test: lint
 	$(PY) -m pytest
+
+# The paper's tables in a few minutes, against the committed quick results (issue 21).
+paper-check: setup
+	$(PY) -m lfdc bench paper --quick --out runs/paper_quick --compare bench/results/paper_quick.json
 
 demo: setup
 	bash scripts/example.sh $(OUT)

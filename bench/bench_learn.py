@@ -198,7 +198,7 @@ def bench_task(mode: str, args: argparse.Namespace, work: Path) -> None:
             seeds, work, args.store,
         )  # fmt: skip
         row["learned_beats_prior"] = row["learned"]["successes"] > prior.successes
-        curve = args.out.with_name(f"learn_curve_{mode}_{reward}.csv")
+        curve = args.out.with_name(f"{args.out.stem}_curve_{mode}_{reward}.csv")
         shutil.copyfile(run_dir / CURVE_FILE, curve)
         plot_curve(curve, curve.with_suffix(".png"), f"{mode}: --reward {reward}")
         row["curve_csv"] = curve.name

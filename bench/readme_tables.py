@@ -31,9 +31,13 @@ def _load(name: str) -> dict[str, Any] | None:
 
 
 def _made(d: dict[str, Any]) -> str:
-    commit = d.get("commit")
+    # A file with one row per task (bench_learn) records the commit in each row.
+    rows = [v for v in d.values() if isinstance(v, dict)]
+    commit = d.get("commit") or next((r["commit"] for r in rows if r.get("commit")), None)
     where = f"commit `{commit[:10]}`" if commit else "commit not recorded"
-    classifier = d.get("classifier")
+    classifier = d.get("classifier") or next(
+        (r["classifier"] for r in rows if r.get("classifier")), None
+    )
     return where + (f", classifier `{classifier}`" if classifier else "")
 
 
@@ -73,6 +77,25 @@ def table_i() -> list[str]:
             f"| {row['label']} | {cells[0]} | {100 * row['paper']['method']:.0f} % "
             f"| {cells[1]} | {100 * row['paper']['baseline']:.0f} % |"
         )
+    return lines
+
+
+def table_ii() -> list[str]:
+    """The paper's Table II (reward ablations) from the same results, where it ran."""
+    name = next((n for n in PAPER_FILES if (RESULTS / n).exists()), None)
+    d = _load(name) if name else None
+    if not d or not d.get("table_ii"):
+        return []
+    lines = [
+        "Table II, same run: the contact skill learned with each reward, same budget and scenes.",
+        "",
+        "| task | reward | ours | paper |",
+        "| --- | --- | --- | --- |",
+    ]
+    for family, conditions in d["table_ii"].items():
+        for cond, p in conditions.items():
+            ours = _pct(p["success_rate"]) if p["status"] == "ran" else f"not run: {p['reason']}"
+            lines.append(f"| {family} | {cond} | {ours} | {100 * p['paper_success_rate']:.0f} % |")
     return lines
 
 
@@ -261,7 +284,12 @@ SUMMARIES: tuple[tuple[str, str, Callable[[dict[str, Any]], str]], ...] = (
     ("closed-loop sensing, default effects (`bench_sensing`)", "sensing.json", _sensing),
     ("scripted demonstrators (`bench_demonstrators`)", "demonstrators.json", _demonstrators),
     ("colour sorting, no training (`bench_sorting`)", "sorting.json", _sorting),
-    ("learned contact skills (`bench_learn`)", "learn.json", _learn),
+    ("learned contact skills, every reward (`bench_learn`)", "learn.json", _learn),
+    (
+        "learned contact skills after the selection fix (`bench_learn --rewards full`)",
+        "learn_selected.json",
+        _learn,
+    ),
     ("Ray cluster against the process pool (`bench_ray`)", "ray.json", _ray),
 )
 
@@ -273,6 +301,7 @@ def render() -> str:
         "",
         *table_i(),
         "",
+        *([*t, ""] if (t := table_ii()) else []),
         "| benchmark | result | file, where made |",
         "| --- | --- | --- |",
     ]
