@@ -252,7 +252,13 @@ def _contact_rows(args: argparse.Namespace) -> dict:
         {"ref": s.ref, "files_sha256": s.manifest.files} for s in SkillStore(args.skills).list()
         if s.manifest.kind == "learned"
     ]  # fmt: skip
-    return {"measured_utc": utc_now(), "machine": machine_info(), "skills": skills, "rows": rows}
+    return {
+        "measured_utc": utc_now(),
+        "machine": machine_info(),
+        "seed": args.seed,
+        "skills": skills,
+        "rows": rows,
+    }
 
 
 if __name__ == "__main__":

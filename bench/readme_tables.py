@@ -200,6 +200,11 @@ def _sensing(d: dict[str, Any]) -> str:
         f"{family} {robots} robots: camera {s.get('camera', '-')}, state {s.get('state', '-')}"
         for (family, robots), s in by.items()
     ]
+    for row in d.get("contact", {}).get("rows", []):
+        parts.append(
+            f"{row['family']} ({row['sensing']}, learned skill): {_pct(row['success_rate'])} "
+            f"of {row['trials']}"
+        )
     cost = d["sensing_cost"]
     return "; ".join(parts) + (
         f"; sensing {cost['sensing_ms_per_tick']:.1f} ms a tick for 5 robots "
@@ -240,7 +245,8 @@ def _learn(d: dict[str, Any]) -> str:
         prior = t["prior_alone"]
         trials = prior["trials"]
         rewards = ", ".join(
-            f"{name} {r['learned']['successes']}/{trials} ({r['train']['env_steps']} env steps)"
+            f"{name} {r['learned']['successes']}/{trials} ({r['train']['env_steps']} env steps, "
+            f"policy kept from step {r['train']['selected_at_env_steps']})"
             for name, r in t["rewards"].items()
         )
         clf = t.get("goal_classifier", {}).get("validation", {}).get("all")

@@ -32,6 +32,7 @@ class ScreenedScenes:
     select_hard: tuple[int, ...]
     select_easy: tuple[int, ...]
     screened: int
+    prior_failed: int
 
     @property
     def select(self) -> list[int]:
@@ -40,7 +41,7 @@ class ScreenedScenes:
     def to_json(self) -> dict[str, int]:
         return {
             "screened": self.screened,
-            "prior_failed": len(self.train_hard) + len(self.select_hard),
+            "prior_failed": self.prior_failed,
             "train_hard": len(self.train_hard),
             "select_hard": len(self.select_hard),
             "select_easy": len(self.select_easy),
@@ -75,6 +76,7 @@ def screen_scenes(
         select_hard=tuple(s for s in chosen if not passed[s]),
         select_easy=tuple(s for s in chosen if passed[s]),
         screened=count,
+        prior_failed=sum(not ok for ok in passed.values()),
     )
 
 
