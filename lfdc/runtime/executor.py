@@ -112,6 +112,8 @@ class Executor:
             moved_m=self.config.moved_m,
             trail_step_m=self.config.trail_step_m,
             motion_eps_m=self.sensor.motion_eps_m,
+            # a pushed object turned in place has moved (rotate's end keypoint: it stops)
+            lever_m={o.id: o.size_m / 2 for o in world.scene.objects if o.kind == "object"},
         )
         self.robot_hist: list[np.ndarray] = []  # robot poses as sensed (what the loop acts on)
         self.true_robot_hist: list[np.ndarray] = []  # the simulator's, for the success check

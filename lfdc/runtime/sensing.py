@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lfdc.angles import wrap_angle
 from lfdc.dsl.graph import Keypoint
 
 STILL_AFTER_S = 0.5  # ``stop_moving``: no motion for this long
@@ -28,6 +29,8 @@ class ObjectTrack:
     trail: list[np.ndarray] = field(default_factory=list)
     moved_s: float | None = None  # first time it was ``moved_m`` from its start
     last_motion_s: float = 0.0
+    start_theta: float | None = None  # headings, for objects whose turning counts as motion
+    last_theta: float | None = None
 
 
 class ObjectTracker:
@@ -40,13 +43,17 @@ class ObjectTracker:
         moved_m: float = 0.003,
         trail_step_m: float = 0.002,
         motion_eps_m: float = MOTION_EPS_M,
+        lever_m: Mapping[str, float] | None = None,
     ) -> None:
+        """``lever_m``: objects whose turning is motion too (a box turned in place), each
+        with the distance from its centre whose arc counts (half its size: its faces' middle
+        moves that far times the turn); other objects move only by their centre."""
         self.moved_m = moved_m
         self.trail_step_m = trail_step_m
         self.motion_eps_m = motion_eps_m
-        self.tracks = {
-            oid: ObjectTrack(p[:2].copy(), p[:2].copy(), [p[:2].copy()]) for oid, p in poses.items()
-        }
+        self.lever_m = dict(lever_m or {})
+        self.tracks: dict[str, ObjectTrack] = {}
+        self.update(0.0, poses)
 
     def update(self, now: float, poses: Mapping[str, np.ndarray]) -> None:
         """Record ``poses`` (the objects known now); an object first known now starts a
@@ -54,18 +61,34 @@ class ObjectTracker:
         for oid, p in poses.items():
             if oid not in self.tracks:
                 xy = np.asarray(p, dtype=float)[:2].copy()
-                self.tracks[oid] = ObjectTrack(xy, xy.copy(), [xy.copy()], last_motion_s=now)
+                theta = self._heading(oid, p)
+                self.tracks[oid] = ObjectTrack(
+                    xy, xy.copy(), [xy.copy()], last_motion_s=now, start_theta=theta,
+                    last_theta=theta,
+                )  # fmt: skip
         for oid, track in self.tracks.items():
             if oid not in poses:
                 continue
             xy = np.asarray(poses[oid], dtype=float)[:2]
-            if np.linalg.norm(xy - track.last_xy) > self.motion_eps_m:
+            theta = self._heading(oid, poses[oid])
+            step = float(np.linalg.norm(xy - track.last_xy))
+            away = float(np.linalg.norm(xy - track.start_xy))
+            if theta is not None and track.last_theta is not None:
+                lever = self.lever_m[oid]
+                step = max(step, lever * abs(float(wrap_angle(theta - track.last_theta))))
+                away = max(away, lever * abs(float(wrap_angle(theta - track.start_theta))))
+            if step > self.motion_eps_m:
                 track.last_motion_s = now
-            track.last_xy = xy.copy()
-            if track.moved_s is None and np.linalg.norm(xy - track.start_xy) > self.moved_m:
+            track.last_xy, track.last_theta = xy.copy(), theta
+            if track.moved_s is None and away > self.moved_m:
                 track.moved_s = now
             if np.linalg.norm(xy - track.trail[-1]) > self.trail_step_m:
                 track.trail.append(xy.copy())
+
+    def _heading(self, oid: str, pose: np.ndarray) -> float | None:
+        if oid not in self.lever_m or len(pose) < 3:
+            return None
+        return float(pose[2])
 
     def trails(self) -> dict[str, np.ndarray]:
         """Recorded tracks (K,2), oldest first, of the objects that have moved."""

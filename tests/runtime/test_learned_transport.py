@@ -1,6 +1,6 @@
-"""A transport task runs end to end through the executor with a small stored policy: approach
-and move-to-contact (PD), the stored learned skill pushes the box into the zone, detach and
-retreat (PD), and the family's check judges it."""
+"""Transport and rotate tasks run end to end through the executor with a small stored policy:
+approach and move-to-contact (PD), the stored learned skill pushes the box into the zone or
+turns it half round, detach and retreat (PD), and the family's check judges it."""
 
 from __future__ import annotations
 
@@ -18,7 +18,8 @@ from lfdc.skills_lib.learned.skill_folder import store_skill
 from lfdc.skills_lib.learned.spec import contact_spec, learn_entries
 from lfdc.skills_lib.store import SkillStore, registry_with_store
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "object_transport.yaml"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+EXAMPLE = EXAMPLES / "object_transport.yaml"
 # A policy stored before any gradient step: its residual is near zero, so it pushes as the
 # pushing prior does; what is tested is the plumbing, store -> registry -> executor.
 UNTRAINED = LearnConfig(
@@ -52,3 +53,31 @@ def test_a_transport_task_runs_end_to_end_with_a_stored_skill(
         "done"
     ] * 4
     assert states["s_retreat"] in ("done", "holding")  # it ends at the task's end keypoint
+
+
+@pytest.fixture(scope="module")
+def rotate_store(tmp_path_factory: pytest.TempPathFactory) -> SkillStore:
+    root = tmp_path_factory.mktemp("rotate_skills")
+    task = load_task(EXAMPLES / "object_rotate.yaml").task
+    result = train(contact_spec(task, learn_entries(task)[0]), replace(UNTRAINED), root / ".runs")
+    skills = SkillStore(root, shipped=False)
+    store_skill(result, skills, "rotate", 1)
+    return skills
+
+
+@pytest.mark.parametrize(("seed", "sensing"), [(3, "state"), (4, "camera")])
+def test_a_rotate_task_ends_when_the_turned_box_stops(
+    rotate_store: SkillStore, seed: int, sensing: str
+) -> None:
+    """The rotate segment ends at the box's stop_moving keypoint: a box turned in place has
+    moved (it timed out at every trial while only its centre's motion counted)."""
+    task = load_task(EXAMPLES / "object_rotate.yaml").task
+    result = run_trial(
+        task,
+        generate_scene("object_rotate", seed),
+        registry=registry_with_store(rotate_store),
+        sensing=sensing,
+    )
+    assert result.outcome == "success", result.reason
+    states = {s["id"]: s["state"] for s in result.segments}
+    assert states["s_rotate"] == "done" and states["s_detach"] == "done"
