@@ -65,7 +65,9 @@ def rotate_store(tmp_path_factory: pytest.TempPathFactory) -> SkillStore:
     return skills
 
 
-@pytest.mark.parametrize(("seed", "sensing"), [(3, "state"), (4, "camera")])
+# 900005 under the camera: the box's tracked heading a quarter turn from the approach's, so
+# move-to-contact planned the other pair of faces and failed at once (before the fix).
+@pytest.mark.parametrize(("seed", "sensing"), [(3, "state"), (4, "camera"), (900005, "camera")])
 def test_a_rotate_task_ends_when_the_turned_box_stops(
     rotate_store: SkillStore, seed: int, sensing: str
 ) -> None:
