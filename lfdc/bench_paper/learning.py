@@ -45,8 +45,12 @@ class LearnBudget:
         return {"budget_s": self.budget_s, "demos": self.demos, "overrides": dict(self.overrides)}
 
 
-# The paper's budget per task: 30 minutes of learning, 50 extra demos, the kept settings.
-FULL_LEARN = LearnBudget(30 * 60.0, 50)
+# The paper's budget per task: 30 minutes of learning, 50 extra demos, and the settings
+# bench/bench_learn.py measured (training scenes screened with the prior, the critic warmed
+# up first, selection every 90 s); `lfdc learn`'s defaults leave screening off.
+FULL_LEARN = LearnBudget(
+    30 * 60.0, 50, {"hard_scenes": 150, "actor_warmup_steps": 1000, "select_every_s": 90.0}
+)
 # --quick: a step cap (the same steps on any machine, so the same skill and the same
 # trials), one env, no policy selection: it exercises every part, it does not learn.
 QUICK_LEARN = LearnBudget(
