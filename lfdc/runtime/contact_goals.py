@@ -84,38 +84,28 @@ class ContactResolver(GoalResolver):
         footprint = footprint_for(spec.shape, spec.size_m)
         standoff = self.goal.standoff_m
         if self.goal.mode == "rotate":
-            return self._rotate_plan(view, pose, footprint, spec.shape, spec.size_m)
+            return self._rotate_plan(view, pose, footprint, spec.size_m)
         return plan_push_contacts(
             pose, footprint, len(self.robots), goal_xy=self._toward_xy(view),
             standoff_m=standoff, segment_id=self.segment.id,
         )  # fmt: skip
 
     def _rotate_plan(
-        self, view: WorldView, pose: np.ndarray, footprint: Any, shape: str, size_m: float
+        self, view: WorldView, pose: np.ndarray, footprint: Any, size_m: float
     ) -> ContactPlan:
-        """The turn's contacts; a square box's heading is known only up to a quarter turn
-        (a camera may report any of the four), so of its four frames the one whose points
-        are nearest the robots (where approach left them) is planned: move-to-contact then
-        plans the faces the approach went to."""
-        robot_xy = np.array([view.robot_poses[r][:2] for r in self.robots])
-        turns = range(4) if shape == "box" else range(1)
-        plans = [
-            plan_rotate_contacts(
-                np.array([pose[0], pose[1], pose[2] + q * math.pi / 2]),
-                footprint,
-                n_robots=len(self.robots),
-                standoff_m=self.goal.standoff_m,
-                corner_inset_m=ROTATE_CORNER_INSET * size_m,
-                segment_id=self.segment.id,
-            )
-            for q in turns
-        ]
-
-        def travel(plan: ContactPlan) -> float:
-            points = plan.contact_xy if self.goal.standoff_m <= 0 else plan.precontact_xy
-            return float(np.linalg.norm(points[:, None] - robot_xy[None], axis=2).min(1).sum())
-
-        return min(plans, key=travel)
+        """The turn's contacts. A square box's two pairs of faces turn it equally well, and
+        a camera may report its heading a quarter turn off from one frame to the next: the
+        pair nearest the robots is planned, so move-to-contact keeps the faces the approach
+        went to (it planned the other pair and failed at once before)."""
+        return plan_rotate_contacts(
+            pose,
+            footprint,
+            n_robots=len(self.robots),
+            standoff_m=self.goal.standoff_m,
+            corner_inset_m=ROTATE_CORNER_INSET * size_m,
+            segment_id=self.segment.id,
+            near_xy=np.array([view.robot_poses[r][:2] for r in self.robots]),
+        )
 
     def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
         plan = self.plan(view)

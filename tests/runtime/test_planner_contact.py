@@ -232,3 +232,22 @@ def test_planned_contacts_reached_around_the_box_then_pushing_moves_it_as_planne
     else:
         assert (turned > 0.03) == (mode == "ccw") and abs(turned) > 0.03
         assert np.linalg.norm(end[:2] - start[:2]) < 0.01
+
+
+def test_a_square_is_turned_from_the_pair_of_faces_nearest_the_robots() -> None:
+    """A square's two pairs of faces turn it equally well: with ``near_xy`` the plan keeps
+    the pair the robots are at, whatever heading (a quarter turn apart) it is given."""
+    from lfdc.runtime.planner.contact import plan_rotate_contacts
+    from lfdc.runtime.planner.geometry import footprint_for
+
+    square = footprint_for("box", 0.08)
+    at_x_faces = np.array([[0.58, 0.31], [0.36, 0.25]])  # robots right and left of the box
+    at_y_faces = np.array([[0.50, 0.18], [0.44, 0.38]])  # robots below and above it
+    for heading in (0.012, 0.012 + np.pi / 2, -0.3):
+        pose = np.array([0.47, 0.28, heading])
+        for near, axis in ((at_x_faces, 0), (at_y_faces, 1)):
+            plan = plan_rotate_contacts(pose, square, standoff_m=0.0, near_xy=near)
+            # each contact is beyond the face along the chosen axis, one robot each side
+            offsets = plan.contact_xy[:, axis] - pose[axis]
+            assert sorted(np.sign(offsets)) == [-1.0, 1.0]
+            assert np.all(np.abs(offsets) > 0.04), (heading, axis, plan.contact_xy)

@@ -135,6 +135,20 @@ def plan_push_contacts(
     )
 
 
+def _couple_point(
+    starts: np.ndarray,
+    ends: np.ndarray,
+    normals: np.ndarray,
+    lengths: np.ndarray,
+    face: int,
+    sign: float,
+    inset: float,
+) -> np.ndarray:
+    """Where on ``face`` a turning push bears (``inset`` from the end giving the torque)."""
+    tangent = (ends[face] - starts[face]) / lengths[face]
+    return 0.5 * (starts[face] + ends[face]) + sign * (0.5 * lengths[face] - inset) * tangent
+
+
 def plan_rotate_contacts(
     object_pose: np.ndarray,
     footprint: Footprint,
@@ -145,13 +159,16 @@ def plan_rotate_contacts(
     corner_inset_m: float | None = None,
     standoff_m: float = 0.03,
     segment_id: str = "",
+    near_xy: np.ndarray | None = None,
 ) -> ContactPlan:
     """Two contacts forming a couple that turns the object ``direction`` (CCW or CW).
 
     On each face of the longest pair of opposite parallel faces, a robot pushes inwards
     ``corner_inset_m`` (default: a robot radius) from the end of the face that gives the
     torque the requested sign; the two forces cancel and the torques add. Only polygons
-    with opposite parallel faces (boxes) can be turned this way.
+    with opposite parallel faces (boxes) can be turned this way. ``near_xy`` (the robots'
+    positions): where pairs are equally long (a square), the pair whose points are nearest
+    them, so a plan made again from where the robots went keeps their faces.
     """
     prefix = where(segment_id)
     if n_robots != 2:
@@ -165,10 +182,12 @@ def plan_rotate_contacts(
     lengths = np.linalg.norm(ends - starts, axis=1)
     # Pairs of antiparallel faces; take the pair with the longest faces (longest lever).
     best: tuple[float, int, int] | None = None
+    pairs: list[tuple[float, int, int]] = []
     for i in range(k):
         for j in range(i + 1, k):
             if float(normals[i] @ normals[j]) < -0.999:
                 score = float(min(lengths[i], lengths[j]))
+                pairs.append((score, i, j))
                 if best is None or score > best[0]:
                     best = (score, i, j)
     if best is None:
@@ -179,16 +198,25 @@ def plan_rotate_contacts(
             f"{prefix}faces of {best[0]:.3f} m are too short to push near a corner {inset:.3f} m in"
         )
     sign = 1.0 if direction == "ccw" else -1.0
+    if near_xy is not None:
+        tied = [p for p in pairs if p[0] >= best[0] - 1e-9]
+        near = np.asarray(near_xy, dtype=float).reshape(-1, 2)
+
+        def travel(pair: tuple[float, int, int]) -> float:
+            points = [
+                _couple_point(starts, ends, normals, lengths, f, sign, inset) for f in pair[1:]
+            ]
+            return float(sum(np.linalg.norm(near - p, axis=1).min() for p in points))
+
+        best = min(tied, key=travel)
     contacts, pres, heads, norms, faces = [], [], [], [], []
     for face in best[1:]:
-        a, b, normal = starts[face], ends[face], normals[face]
-        tangent = (b - a) / lengths[face]  # CCW along the boundary
         # Force f = -normal at point p (relative to the centre): torque = cross(p, -normal).
-        # With p = c + s * tangent, cross(tangent, -normal) = +1 for a CCW polygon (tangent
-        # is normal rotated +90 deg), so torque grows with s: CCW wants the far end (s > 0).
-        mid = 0.5 * (a + b)
-        s = sign * (0.5 * lengths[face] - inset)
-        point = mid + s * tangent
+        # With p = c + s * tangent (tangent CCW along the boundary), cross(tangent, -normal)
+        # = +1 for a CCW polygon (tangent is normal rotated +90 deg), so torque grows with s:
+        # CCW wants the far end (s > 0).
+        normal = normals[face]
+        point = _couple_point(starts, ends, normals, lengths, face, sign, inset)
         contact = point + robot_radius_m * normal
         contacts.append(contact)
         pres.append(contact + standoff_m * normal)
