@@ -8,8 +8,8 @@ camera sensing under each fault kind (``--fault-trials``; faults are drawn per t
 the scene seed, :mod:`lfdc.sim.faults`). Targets (issue 19): camera intruder 3 and 5 robots
 >= 97 %, leader follower 100 %. With ``--skills DIR`` (a store holding learned transport and
 rotate skills, e.g. made by ``lfdc learn``) the transport and rotate rows run too, judged
-against their own state-sensing rate (target: within 5 points); ``--contact-only`` runs just
-those and puts them into the existing results file.
+against their own state-sensing rate (target: within 5 points), and under each fault kind;
+``--contact-only`` runs just those and puts them into the existing results file.
 
 Intruder rows are also run with ``variants`` (a moving intruder in half the scenes, see
 :func:`lfdc.sim.families.intruder_attack.moving_intruder`), split into moving and still.
@@ -248,6 +248,10 @@ def _contact_rows(args: argparse.Namespace) -> dict:
         pair["camera"]["target"] = f"within {CONTACT_MAX_GAP:.0%} of state sensing"
         pair["camera"]["met"] = gap <= CONTACT_MAX_GAP + 1e-9
         rows += [pair["camera"], pair["state"]]
+        for kind in FAULT_KINDS:  # as the behaviour rows: camera sensing under each fault
+            rows.append(
+                _row(family, n, "camera", (kind,), args.fault_trials, args.seed, False, registry)
+            )
     skills = [
         {"ref": s.ref, "files_sha256": s.manifest.files} for s in SkillStore(args.skills).list()
         if s.manifest.kind == "learned"

@@ -201,9 +201,10 @@ def _sensing(d: dict[str, Any]) -> str:
         for (family, robots), s in by.items()
     ]
     for row in d.get("contact", {}).get("rows", []):
+        fault = f", {'+'.join(row['faults'])} fault" if row["faults"] else ""
         parts.append(
-            f"{row['family']} ({row['sensing']}, learned skill): {_pct(row['success_rate'])} "
-            f"of {row['trials']}"
+            f"{row['family']} ({row['sensing']}{fault}, learned skill): "
+            f"{_pct(row['success_rate'])} of {row['trials']}"
         )
     cost = d["sensing_cost"]
     return "; ".join(parts) + (
