@@ -28,14 +28,17 @@ UNTRAINED = LearnConfig(
 )  # fmt: skip
 
 
-@pytest.fixture(scope="module")
-def store(tmp_path_factory: pytest.TempPathFactory) -> SkillStore:
-    root = tmp_path_factory.mktemp("skills")
-    task = load_task(EXAMPLE).task
+def _untrained_store(root: Path, example: Path, name: str) -> SkillStore:
+    task = load_task(example).task
     result = train(contact_spec(task, learn_entries(task)[0]), replace(UNTRAINED), root / ".runs")
     skills = SkillStore(root, shipped=False)
-    store_skill(result, skills, "transport", 1)
+    store_skill(result, skills, name, 1)
     return skills
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory: pytest.TempPathFactory) -> SkillStore:
+    return _untrained_store(tmp_path_factory.mktemp("skills"), EXAMPLE, "transport")
 
 
 @pytest.mark.parametrize(("seed", "sensing"), [(3, "state"), (5, "state"), (6, "camera")])
@@ -58,11 +61,7 @@ def test_a_transport_task_runs_end_to_end_with_a_stored_skill(
 @pytest.fixture(scope="module")
 def rotate_store(tmp_path_factory: pytest.TempPathFactory) -> SkillStore:
     root = tmp_path_factory.mktemp("rotate_skills")
-    task = load_task(EXAMPLES / "object_rotate.yaml").task
-    result = train(contact_spec(task, learn_entries(task)[0]), replace(UNTRAINED), root / ".runs")
-    skills = SkillStore(root, shipped=False)
-    store_skill(result, skills, "rotate", 1)
-    return skills
+    return _untrained_store(root, EXAMPLES / "object_rotate.yaml", "rotate")
 
 
 # 900005 under the camera: the box's tracked heading a quarter turn from the approach's, so
