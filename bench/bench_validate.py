@@ -87,7 +87,7 @@ def _children_cpu_s() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def time_validate(path: Path, repeats: int) -> dict[str, float]:
+def time_validate(path: Path, repeats: int, expect_exit: int = 0) -> dict[str, float]:
     """Wall time (the target's measure) and CPU time (what a loaded machine does not inflate)."""
     times, cpu = [], []
     for _ in range(repeats):
@@ -97,8 +97,11 @@ def time_validate(path: Path, repeats: int) -> dict[str, float]:
         )
         times.append(time.perf_counter() - start)
         cpu.append(_children_cpu_s() - start_cpu)
-        if proc.returncode != 0:
-            raise SystemExit(f"validate failed on {path}:\n{proc.stdout}{proc.stderr}")
+        if proc.returncode != expect_exit:
+            raise SystemExit(
+                f"validate exited {proc.returncode} on {path} (expected {expect_exit}):\n"
+                f"{proc.stdout}{proc.stderr}"
+            )
     return {
         "median_s": statistics.median(times),
         "min_s": min(times),
@@ -109,7 +112,10 @@ def time_validate(path: Path, repeats: int) -> dict[str, float]:
 
 
 def main() -> None:
+    from lfdc.bench_paper.provenance import git_commit
+
     results: dict[str, object] = {
+        "commit": git_commit(),
         "machine": platform.platform(),
         "python": platform.python_version(),
         "cpu_count": os.cpu_count(),
@@ -129,6 +135,21 @@ def main() -> None:
                 f"{n:>5} segments: median {timing['median_s']:.3f} s wall, "
                 f"{timing['median_cpu_s']:.3f} s CPU (target < {target} s)"
             )
+        # Issue 22: each reading limit a located error in well under a second; the same
+        # run's 100-segment file is the baseline (both include the process start).
+        import random
+
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+        from tests.fuzz.task_cases import YAML_BOMBS
+
+        bombs = {}
+        for name, make in sorted(YAML_BOMBS.items()):
+            body = make(random.Random(2026))
+            path = Path(tmp) / f"bomb_{name}.yaml"
+            path.write_bytes(body if isinstance(body, bytes) else body.encode())
+            bombs[name] = time_validate(path, 5, expect_exit=1)
+            print(f"bomb {name}: refused, median {bombs[name]['median_s']:.3f} s wall")
+        results["yaml_bombs_refused"] = bombs
     results["load_average_after"] = [round(x, 2) for x in os.getloadavg()]
     RESULTS.parent.mkdir(exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")

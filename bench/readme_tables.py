@@ -111,7 +111,15 @@ def _baseline(d: dict[str, Any]) -> str:
 
 def _validate(d: dict[str, Any]) -> str:
     a, b = d["segments_100"], d["segments_5000"]
-    return f"{a['median_s']:.2f} s for 100 segments, {b['median_s']:.2f} s for 5,000 (median)"
+    text = f"{a['median_s']:.2f} s for 100 segments, {b['median_s']:.2f} s for 5,000 (median)"
+    bombs = d.get("yaml_bombs_refused")
+    if bombs:
+        slowest = max(bombs.items(), key=lambda kv: kv[1]["median_s"])
+        text += (
+            f"; {len(bombs)} YAML bombs each refused (a located error), slowest "
+            f"{slowest[0]} {slowest[1]['median_s']:.2f} s, process start included"
+        )
+    return text
 
 
 def _world(d: dict[str, Any]) -> str:
