@@ -1,4 +1,4 @@
-"""Colour sorting from the stored transport skill, with no training: 30 randomised trials
+"""Colour sorting from a stored transport skill, with no training: 30 randomised trials
 (writes bench/results/sorting.json).
 
 Issue 20's target: at least 90 % of 30 trials sort all four objects (other colour orders,
@@ -8,13 +8,15 @@ used in development, and the skill store byte-identical before and after (nothin
 Steps: hash the store; record the demo (``--demo-seed``) and compile it against the store
 (``lfdc compile --skills``); if the compiled task still lists a skill to learn, no stored
 skill fits its pushes and the trials are not run (the results say which and why); else run
-the trials (``lfdc eval``'s randomised scenes, ``--seed`` + i). ``--task FILE`` also runs a
-given task file (e.g. examples/colour_sorting.yaml, two pushers per object) on the same
-trial scenes. Hash the store again.
+the trials (``lfdc eval``'s randomised scenes, ``--seed`` + i, ``--sensing``, camera by
+default). ``--task FILE`` also runs a given task file (e.g. examples/colour_sorting.yaml,
+two pushers per object) on the same trial scenes. Hash the store again.
 
-Without ``--skills`` a transport skill is stored first in a fresh store: the pushing prior
-with an untrained residual (50 environment steps, no gradient step), the policy the runtime
-tests use; the results record which skill and what budget.
+Without ``--skills`` the one-robot transport skill is learned first, into a fresh store
+beside the results, as a user would: ``--learn-demos`` colour-sorting demos recorded from
+seed ``--learn-seed`` on, the first compiled into the task to learn from, then ``lfdc
+learn`` (``--reward``, ``--budget-min``). The results record the skill, its learning
+settings and metrics.
 
 Run: ``python bench/bench_sorting.py [--skills DIR] [--task FILE] [--trials 30]``
 """
@@ -27,7 +29,6 @@ import json
 import sys
 import tempfile
 import time
-from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -47,6 +48,7 @@ TARGET = 0.90  # issue 20; the paper reports 88 % (Table II) and 77 % (its text)
 # Colour-sorting demo seeds used while developing: 0-11 (tests), 61000-61019, 62000-62039,
 # 63000-63079 (bench_demonstrators), 64000 (a compile check).
 DEMO_SEED = 65000
+LEARN_SEED = 66000  # the learning demos: 66000 on
 TRIAL_SEED = 65100
 
 
@@ -58,22 +60,42 @@ def store_digest(root: Path) -> str:
     return digest.hexdigest()
 
 
-def prior_transport_store(root: Path) -> SkillStore:
-    """A fresh store holding transport@1: the pushing prior with an untrained residual."""
-    from lfdc.skills_lib.learned.config import LearnConfig
-    from lfdc.skills_lib.learned.learn import train
-    from lfdc.skills_lib.learned.skill_folder import store_skill
-    from lfdc.skills_lib.learned.spec import contact_spec, learn_entries
+def learned_transport_store(root: Path, args: argparse.Namespace) -> SkillStore:
+    """A fresh store with the one-robot transport learned from colour-sorting demos."""
+    from lfdc.compiler.compile import compile_video
+    from lfdc.sim.demonstrators.record import record_successful_demos
+    from lfdc.skills_lib.learned.learn_task import learn_task
 
-    config = LearnConfig(
-        reward="ik", vec="dummy", n_envs=1, learning_starts=10_000, max_steps=50,
-        eval_scenes=1, checkpoint_every_s=3600.0, select_scenes=0, budget_s=600.0,
-    )  # fmt: skip
-    task = load_task(ROOT / "examples" / "object_transport.yaml").task
-    result = train(contact_spec(task, learn_entries(task)[0]), replace(config), root / ".runs")
+    demos = root / "demos"
+    videos = record_successful_demos(
+        "colour_sorting", args.learn_demos, args.learn_seed, None, demos
+    )
     store = SkillStore(root / "store", shipped=False)
-    store_skill(result, store, "transport", 1)
+    result = compile_video(videos[0], registry=registry_with_store(store))
+    task_path = root / "colour_sorting.yaml"
+    result.save(task_path)
+    overrides = {"n_envs": 1, "vec": "dummy"}
+    records = learn_task(
+        task_path, demos, store, reward=args.reward, budget_s=60.0 * args.budget_min,
+        seed=0, overrides=overrides,
+    )  # fmt: skip
+    for r in records:
+        print(f"learned {r.ref}: {r.result.metrics()}")
     return store
+
+
+def skill_summary(store: SkillStore, ref: str) -> dict[str, object]:
+    """What the results say about a stored skill the trials ran."""
+    skill = store.get(ref)
+    signature = skill.manifest.signature
+    return {
+        "description": skill.manifest.description,
+        "robots": [signature.robots_min, signature.robots_max],
+        "learned_from": [d.model_dump(mode="json") for d in skill.manifest.demos][:3],
+        "demos": len(skill.manifest.demos),
+        "learn_config": skill.manifest.details.get("learn_config"),
+        "metrics": skill.manifest.metrics,
+    }
 
 
 def compile_demo(seed: int, folder: Path, registry: SkillRegistry) -> TaskGraph:
@@ -108,8 +130,9 @@ def run_case(
         print(f"{name}: not run: {row['reason']}")
         return row
     report = evaluate(
-        task, trials=args.trials, seed=args.seed, workers=args.workers, registry=registry
-    )
+        task, trials=args.trials, seed=args.seed, workers=args.workers, registry=registry,
+        sensing=args.sensing,
+    )  # fmt: skip
     failures = [
         {"scene_seed": t.scene_seed, "outcome": t.outcome, "reason": t.reason}
         for t in report.trials
@@ -119,6 +142,7 @@ def run_case(
         ran=True,
         trials=args.trials,
         seed=args.seed,
+        sensing=args.sensing,
         successes=report.successes,
         success_rate=round(report.success_rate, 4),
         target=TARGET,
@@ -143,25 +167,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=TRIAL_SEED)
     parser.add_argument("--demo-seed", type=int, default=DEMO_SEED)
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--sensing", default="camera", choices=["camera", "state"])
+    parser.add_argument("--learn-demos", type=int, default=50)
+    parser.add_argument("--learn-seed", type=int, default=LEARN_SEED)
+    parser.add_argument("--reward", default="ik")
+    parser.add_argument("--budget-min", type=float, default=11.0)
     parser.add_argument("--out", type=Path, default=OUT)
     args = parser.parse_args(argv)
     work = Path(tempfile.mkdtemp(prefix="lfdc_sorting_"))
     started = time.perf_counter()
-    store = SkillStore(args.skills) if args.skills else prior_transport_store(work)
+    store = SkillStore(args.skills) if args.skills else learned_transport_store(work, args)
     before = store_digest(store.root)
     registry = registry_with_store(store)
-    transport = store.get("transport")
-    skill = {
-        "ref": transport.ref,
-        "store": "--skills " + str(args.skills) if args.skills else "fresh, built by this run",
-        "description": transport.manifest.description,
-        "robots": [
-            transport.manifest.signature.robots_min,
-            transport.manifest.signature.robots_max,
-        ],
-        "learn_config": transport.manifest.details.get("learn_config"),
-        "metrics": transport.manifest.metrics,
-    }
     cases = [run_case(f"compiled from colour-sorting demo seed {args.demo_seed}",
                       compile_demo(args.demo_seed, work, registry), registry, args)]  # fmt: skip
     for path in args.task:
@@ -170,7 +187,11 @@ def main(argv: list[str] | None = None) -> int:
     results = {
         **provenance(),
         "seed_derivation": SEED_DERIVATION,
-        "transport_skill": skill,
+        "store": "--skills " + str(args.skills) if args.skills else "fresh, learned by this run",
+        "transport_skills": {
+            ref: skill_summary(store, ref)
+            for ref in sorted({r for c in cases for r in c["resolved"] if r != "None"})
+        },
         "store_sha256_before": before,
         "store_sha256_after": after,
         "store_unchanged": before == after,

@@ -234,13 +234,23 @@ def _sorting(d: dict[str, Any]) -> str:
     for case in d["cases"]:
         if case["ran"]:
             parts.append(
-                f"{case['task']}: {case['successes']}/{case['trials']} ({_pct(case['success_rate'])})"
+                f"{case['task']}: {case['successes']}/{case['trials']} "
+                f"({_pct(case['success_rate'])}, {case.get('sensing', 'camera')} sensing, "
+                f"scenes {case['seed']}-{case['seed'] + case['trials'] - 1}, "
+                f"runs {', '.join(case['resolved'])})"
             )
         else:
             parts.append(f"{case['task']}: not run ({case['reason']})")
-    skill = d["transport_skill"]
-    return "; ".join(parts) + (
-        f"; with {skill['ref']} ({skill['description']}); store unchanged: {d['store_unchanged']}"
+    skills = d.get("transport_skills") or {}
+    described = "; ".join(
+        f"{ref}: {s['description']}, {s['robots'][0]} robot(s), from {s['demos']} demos, "
+        f"{s['metrics'].get('env_steps', '?')} env steps"
+        for ref, s in skills.items()
+    )
+    return (
+        "; ".join(parts)
+        + (f"; {described}" if described else "")
+        + (f"; store unchanged by the trials: {d['store_unchanged']}")
     )
 
 

@@ -5,7 +5,8 @@ tasks with the family's own) and compiled by ``lfdc compile``'s pipeline, and th
 evaluated on randomised scenes, the baseline on the very same scenes. Behaviour rows: the
 fair naive-SAC baseline of ``baseline_fair`` (three training seeds). Contact rows
 (``learning``): the skill learned with each reward of Table II, the naive reward being the
-baseline. Colour sorting runs the transport skill the run stored, training nothing. A part
+baseline. Colour sorting runs a one-robot transport skill, learned once from its demos (its
+pushes are one robot's each, the contact rows' two pushers'). A part
 that cannot run keeps its row with ``status: cannot run yet`` and the reason, so the
 tables always have every row.
 """
@@ -51,6 +52,9 @@ BEHAVIOUR_FAMILIES: tuple[str, ...] = tuple(
     dict.fromkeys(r.family for r in TABLE_I if r.needs is None)
 )
 LEARN_SEED = 0  # SAC, training scenes and classifier (lfdc learn's default)
+# Colour sorting's one-robot transport learns with the keypoint reward: the goal classifier
+# C(I) is trained for object_pose goals, not yet for zone_by_attribute ones.
+SORTING_REWARD = "ik"
 BASELINE_SORTING_MISSING = (
     "no naive-SAC env for colour sorting: the hand-made-reward baseline covers the behaviour "
     "tasks and the single contact skills"
@@ -179,9 +183,14 @@ def _rate(part: dict[str, Any]) -> str:
     return f"{part['success_rate']:.0%}"
 
 
-def _sorting(row: TableRow, seed: int, cfg: PaperConfig, folder: Path) -> dict[str, Any]:
-    """Colour sorting from its demo compiled against the run's store: nothing is trained."""
-    from lfdc.bench_paper.learning import registry_for
+def _sorting(
+    row: TableRow, seed: int, cfg: PaperConfig, folder: Path, log: Callable[[str], None]
+) -> dict[str, Any]:
+    """Colour sorting from its demo compiled against the run's store. Its pushes are one
+    robot's each, so no transport skill of the contact rows (two pushers) fits them: the
+    one-robot transport the compiled task lists is learned once, from the family's extra
+    demos as ``lfdc learn`` would (reward SORTING_REWARD), then every trial runs it."""
+    from lfdc.bench_paper.learning import learn_part, record_extra_demos
     from lfdc.dsl.taskfile import load_task
 
     skills = cfg.out / "skills"
@@ -189,16 +198,15 @@ def _sorting(row: TableRow, seed: int, cfg: PaperConfig, folder: Path) -> dict[s
     task_file, video = _compile_demo(row.family, cfg, folder, registry)
     task = load_task(task_file).task
     made = {"task_file": str(task_file.relative_to(cfg.out)), "demo_video": video}
-    if task.learn:
-        wanted = ", ".join(e.skill for e in task.learn)
-        return {
-            **_cannot(
-                f"the task compiled from the demo lists {wanted} to learn (no skill in the "
-                "run's store takes its pushes), and this row trains nothing"
-            ),
-            **made,
-        }
-    return {**_evaluator(row, seed, cfg)(task_file, registry), **made}
+    evaluate_task = _evaluator(row, seed, cfg)
+    if not task.learn:
+        return {**evaluate_task(task_file, registry), **made}
+    demos = record_extra_demos(row.family, cfg.learn.demos, cfg.out / "demos" / row.family)
+    part = learn_part(
+        task_file, SORTING_REWARD, demos, skills, cfg.learn, LEARN_SEED, evaluate_task
+    )
+    log(f"{row.label}: learned {', '.join(e.skill for e in task.learn)} ({SORTING_REWARD} reward)")
+    return {**part, **made}
 
 
 def _baselines(rows: list[tuple[TableRow, int]], cfg: PaperConfig) -> dict[str, dict]:
@@ -244,7 +252,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
                 "paper": {"method": row.paper_method, "baseline": row.paper_baseline},
             }
             if row.needs == "transport_skill":
-                entry["method"] = _sorting(row, seeds[row.key], cfg, Path(tmp))
+                entry["method"] = _sorting(row, seeds[row.key], cfg, Path(tmp), log)
                 entry["baseline"] = _cannot(BASELINE_SORTING_MISSING)
                 rows.append(entry)
                 continue

@@ -2,12 +2,17 @@
 
 Robots that work the same object at the same time form one team role; robots that work
 alone get a role each. A pushed object's goal is the zone it ended in, or the zone of its
-own colour when every pushed object went to the zone of its colour.
+own colour when every pushed object went to the zone of its colour. A cycle that never
+pushes or turns its object (a waiting robot stepping out of a partner's way, brushing an
+object as it goes) is no part of the task.
+Robots that take turns in the demo take them at run time too: a cycle waits for the other
+roles' cycles that ended before it touched its object.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from lfdc.compiler.segments import RobotSegment, turn_snapped
 from lfdc.compiler.task_builder import Inferred, TaskBuilder, rounded
@@ -17,16 +22,43 @@ from lfdc.dsl.graph import Edge, LearnSpec, Provenance, Segment
 from lfdc.skills_lib.registry import SkillRegistry
 
 CONTACT_LABELS = ("transport", "rotate")
+TOUCHING_LABELS = ("move_to_contact", *CONTACT_LABELS)
 CYCLE_ORDER = ("approach", "move_to_contact", "transport", "rotate", "detach", "retreat")
 
 
-def _cycles(segs: list[RobotSegment]) -> list[list[RobotSegment]]:
-    """Split a robot's labelled segments into per-object cycles; collapse slip-off repeats."""
-    cycles: list[list[RobotSegment]] = []
-    for s in segs:
-        if s.label == "idle":
+def _approaches_merged(segs: list[RobotSegment]) -> list[RobotSegment]:
+    """Consecutive approaches become one, aimed at the object the robot then touches (a
+    robot waiting its turn drifts between objects: each drift reads as an approach)."""
+    out: list[RobotSegment] = []
+    run: list[RobotSegment] = []
+    for s in [*(s for s in segs if s.label != "idle"), None]:
+        if s is not None and s.label == "approach":
+            run.append(s)
             continue
-        if cycles and (s.target == cycles[-1][0].target or s.target is None):
+        if run:
+            target = s.target if s is not None and s.label in TOUCHING_LABELS else run[-1].target
+            out.append(
+                RobotSegment(
+                    run[0].robot, run[0].start, run[-1].end, target, run[-1].features, "approach"
+                )
+            )
+            run = []
+        if s is not None:
+            out.append(s)
+    return out
+
+
+def _cycles(segs: list[RobotSegment]) -> list[list[RobotSegment]]:
+    """Split a robot's labelled segments into per-object cycles; collapse slip-off repeats.
+
+    A cycle ends where the robot turns to another object, or approaches again after backing
+    off (a new turn on the same object)."""
+    cycles: list[list[RobotSegment]] = []
+    for s in _approaches_merged(segs):
+        if cycles and (
+            (s.target == cycles[-1][0].target or s.target is None)
+            and not (s.label == "approach" and cycles[-1][-1].label in ("detach", "retreat"))
+        ):
             cycles[-1].append(s)
         else:
             cycles.append([s])
@@ -64,7 +96,10 @@ def infer_contact(
     registry: SkillRegistry,
 ) -> Inferred:
     sig = b.sig
-    cycles = {rid: _cycles(segs) for rid, segs in active.items()}
+    cycles = {
+        rid: [c for c in _cycles(segs) if any(s.label in CONTACT_LABELS for s in c)]
+        for rid, segs in active.items()
+    }
     # Teams: robots whose contact skill on the same object overlaps in time.
     work = [
         (rid, i, next((s for s in c if s.label in CONTACT_LABELS), None))
@@ -117,6 +152,7 @@ def infer_contact(
     edges: list[Edge] = []
     comments: dict[str, str] = {}
     learn: dict[str, list[str]] = {}
+    turns: list[_Turn] = []
     leaders = sorted(set(role_of.values()))
     for role in leaders:
         members = sorted(r for r, ro in role_of.items() if ro == role)
@@ -131,6 +167,8 @@ def infer_contact(
             rotating = any(s.label == "rotate" for s in cycle)
             toward = None if rotating or zone is None else b.names.zones[zone]
             mode = "rotate" if rotating else "push"
+            first_sid: str | None = None
+            touched = min(s.start for s in cycle if s.label in TOUCHING_LABELS)
             for s in cycle:
                 frames = [s.start, s.end]
                 for mate in members[1:]:
@@ -225,6 +263,10 @@ def infer_contact(
                 if previous is not None:
                     edges.append(Edge(source=previous, target=sid, at=start))
                 previous = sid
+                first_sid = first_sid or sid
+            assert first_sid is not None and previous is not None  # a cycle is never empty
+            turns.append(_Turn(role, first_sid, previous, touched, max(s.end for s in cycle)))
+    edges += _turn_edges(turns, {seg.id: seg.start for seg in segments})
     _fix_keypoint_order(segments, b)
     if family is None:  # the scene family `lfdc eval` generates: what the contact work was
         rotations = sum(s.label == "rotate" for s in segments)
@@ -239,6 +281,30 @@ def infer_contact(
         learn=[LearnSpec(skill=k, segments=v) for k, v in sorted(learn.items())],
         comments=comments,
     )
+
+
+@dataclass(frozen=True)
+class _Turn:
+    """One role's cycle on one object: its first and last segment, the demo frame its robots
+    first touched the object and the frame the cycle ended."""
+
+    role: str
+    first: str
+    last: str
+    touched: int
+    ended: int
+
+
+def _turn_edges(turns: list[_Turn], starts: dict[str, str]) -> list[Edge]:
+    """Each cycle after the latest cycle of every other role that ended before it touched."""
+    edges = []
+    for turn in turns:
+        for role in sorted({t.role for t in turns} - {turn.role}):
+            before = [t for t in turns if t.role == role and t.ended <= turn.touched]
+            if before:
+                last = max(before, key=lambda t: t.ended)
+                edges.append(Edge(source=last.last, target=turn.first, at=starts[turn.first]))
+    return edges
 
 
 def _fix_keypoint_order(segments: list[Segment], b: TaskBuilder) -> None:

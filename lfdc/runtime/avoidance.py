@@ -6,7 +6,8 @@ non-crossing; paths bent around the intruder can still cross. So every control t
 that would drive into another within ``radius_m`` (the other within ``cone`` of its
 direction of travel) stops its forward motion and only turns, letting the other pass. When
 two robots block each other head-on, the one of lower priority (later in the list) waits
-and the other passes it on its right, at reduced speed. Vectorised over N robots.
+and the other passes it on its right, at reduced speed; a robot standing still (waiting
+for its turn) is passed on the right too, never waited for. Vectorised over N robots.
 """
 
 from __future__ import annotations
@@ -43,9 +44,10 @@ def give_way(
     cos = np.einsum("ik,ijk->ij", travel, rel) / np.maximum(dist, 1e-9)
     blocked = (dist < radius_m) & (cos > cos_limit)  # blocked[i, j]: j is in i's way
     mutual = blocked & blocked.T
+    parked = (v == 0.0)[None, :] & blocked  # parked[i, j]: j stands still in i's way
     lower = np.tri(n, k=-1, dtype=bool)  # lower[i, j]: j has priority over i (j < i)
-    wait = (blocked & ~mutual).any(axis=1) | (mutual & lower).any(axis=1)
-    passing = (mutual & ~lower).any(axis=1) & ~wait
+    wait = (blocked & ~mutual & ~parked).any(axis=1) | (mutual & lower).any(axis=1)
+    passing = ((mutual & ~lower) | parked).any(axis=1) & ~wait
     v = np.where(wait, 0.0, v)
     v = np.where(passing, PASS_SPEED_FRACTION * v, v)
     omega = np.where(passing, omega + PASS_TURN_RAD_S * np.sign(v + 1e-12), omega)

@@ -54,6 +54,10 @@ ENTRY_M = 0.05
 # place to face the object (a square robot sweeps its half-diagonal): the robot's diagonal
 # plus a margin. Move-to-contact closes in on the (nearer) contact points as it creeps in.
 PRECONTACT_PITCH_M = DEFAULT_ROBOT.size_m * math.sqrt(2) + 0.006
+# A waiting robot of another role is an obstacle to the approach path unless it stands this
+# close to the robot's own spot (then no path could reach the spot; the right of way sorts
+# them out).
+WAITING_CLEAR_M = 2 * DEFAULT_ROBOT.size_m
 
 
 class ContactResolver(GoalResolver):
@@ -119,12 +123,24 @@ class ContactResolver(GoalResolver):
             k = slot_of[r]
             params: dict[str, Any] = {}
             if self.goal.standoff_m > 0:  # around the object, and off the others' spots
-                others = [
-                    Obstacle(
-                        (float(q[0]), float(q[1]), 0.0), Disc(ROBOT_RADIUS_M), f"robot {o}'s spot"
-                    )
-                    for o, q in ((o, points[slot_of[o]]) for o in self.robots if o != r)
-                ]
+                others = (
+                    [
+                        Obstacle(
+                            (float(q[0]), float(q[1]), 0.0),
+                            Disc(ROBOT_RADIUS_M),
+                            f"robot {o}'s spot",
+                        )
+                        for o, q in ((o, points[slot_of[o]]) for o in self.robots if o != r)
+                    ]
+                    + [  # robots of other roles, where they wait now (colour sorting's turns)
+                        Obstacle(
+                            (float(q[0]), float(q[1]), 0.0), Disc(ROBOT_RADIUS_M), f"robot {o}"
+                        )
+                        for o, q in view.robot_poses.items()
+                        if o not in self.robots
+                        and np.linalg.norm(q[:2] - points[k]) > WAITING_CLEAR_M
+                    ]
+                )
                 params["waypoints"] = self._entry_path(
                     view, r, points[k], plan.face_normals[k], obstacles, others
                 )
@@ -218,6 +234,7 @@ class ObjectPoseResolver(GoalResolver):
             "object_goal_xy": xy,
             "object_goal_theta": theta,
             "object_size_m": view.objects[oid].size_m,
+            "object_shape": view.objects[oid].shape,
             "position_tolerance_m": self.goal.position_tolerance_m,
             "table_size": view.table_size,
         }

@@ -25,6 +25,7 @@ segment fails (and is retried) once it has stayed unseen for ``unseen_s``.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 
 import numpy as np
@@ -38,6 +39,7 @@ from lfdc.runtime.binding import Binding, bind
 from lfdc.runtime.camera_sensing import Sensed, Sensor, StateSensor
 from lfdc.runtime.contact_goals import zone_centres
 from lfdc.runtime.goals import WorldView
+from lfdc.runtime.keep_clear import keep_clear, lane_points
 from lfdc.runtime.preflight import require_skills
 from lfdc.runtime.resolvers import make_resolver
 from lfdc.runtime.segments import (
@@ -58,6 +60,8 @@ from lfdc.skills_lib.registry import SkillRegistry, default_registry
 
 # Goals that put an object somewhere: an object already there is left alone.
 PLACING_GOAL_TYPES = frozenset({"object_pose", "zone_by_attribute"})
+# Segments working on an object, whose way waiting robots clear.
+OBJECT_WORK_GOAL_TYPES = PLACING_GOAL_TYPES | {"contact"}
 
 
 class Executor:
@@ -207,6 +211,36 @@ class Executor:
             for r in run.robots
         ]
 
+    def _keep_clear_wheels(self, view: WorldView) -> np.ndarray:
+        """Wheel speeds moving robots that wait (in no running segment) out of the way of
+        the robots working on an object: their poses, targets, paths and the object's lane
+        to its goal (lfdc.runtime.keep_clear)."""
+        waiting = np.ones(len(self.robot_index), dtype=bool)
+        points: list[np.ndarray] = []
+        for run in self.runs.values():
+            if not run.active:
+                continue
+            waiting[[self.robot_index[r] for r in run.robots]] = False
+            if run.segment.goal.type not in OBJECT_WORK_GOAL_TYPES or run.resolver is None:
+                continue
+            for r in run.robots:
+                here = np.asarray(view.robot_poses[r][:2], dtype=float)
+                target = run.resolver.targets.get(r)
+                path = [here] if target is None else [here, *target.params.get("waypoints", ())]
+                if target is not None:
+                    path.append(np.asarray(target.position[:2], dtype=float))
+                points += [lane_points(a, b) for a, b in itertools.pairwise(path)]
+                points.append(here[None])
+            if run.segment.goal.type in PLACING_GOAL_TYPES:
+                goal_xy = run.resolver._object_goal(view)[0]  # type: ignore[attr-defined]
+                obj = run.resolver.object_pose(view, run.segment.goal.object)  # type: ignore[attr-defined]
+                points.append(lane_points(obj, goal_xy))
+        if not points or not waiting.any():
+            return np.zeros((len(self.robot_index), 2))
+        return keep_clear(
+            self.robot_hist[-1], waiting, np.vstack(points), view.table_size, self.limits
+        )
+
     def _left_alone(self, run: SegmentRun, view: WorldView) -> str | None:
         """Why ``run`` is skipped: an object it is about was already where the task puts it
         when the first segment about it came up (sorting leaves a sorted object alone)."""
@@ -262,6 +296,10 @@ class Executor:
             if ref in self.binding.objects
             and (field == "object" or run.segment.goal.type == "clearance")
         }
+        if run.segment.goal.type in OBJECT_WORK_GOAL_TYPES:
+            # Working on one object, a robot may nudge its neighbours (colour sorting's
+            # objects stand a few centimetres apart); walls and robots still count.
+            touched |= {oid for oid, spec in self.objects.items() if spec.kind == "object"}
         team = (
             {f"robot:{r}" for r in run.robots}
             if run.segment.goal.type in PLACING_GOAL_TYPES
@@ -445,6 +483,8 @@ class Executor:
                 if run.active:
                     for r, (left, right) in self._tick_segment(run, view, obs).items():
                         wheels[self.robot_index[r]] = (left, right)
+            if self.config.keep_clear:
+                wheels += self._keep_clear_wheels(view)
             wheels[self.seen_s < self.world.time_s] = 0.0  # unseen robots wait to be seen
             if self.config.give_way:
                 yielded = give_way(self.robot_hist[-1], wheels, self.limits.wheel_base_m)

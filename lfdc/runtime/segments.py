@@ -34,6 +34,7 @@ class ExecutorConfig:
     # A robot unseen (camera sensing) is held still; this long unseen fails its segment.
     unseen_s: float = 2.5
     give_way: bool = True  # right of way between robots (lfdc.runtime.avoidance)
+    keep_clear: bool = True  # waiting robots clear the way (lfdc.runtime.keep_clear)
 
 
 class SegmentState(enum.Enum):

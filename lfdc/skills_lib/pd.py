@@ -322,8 +322,10 @@ class MoveToContact(PDSkill):
         for i, r in enumerate(self.robots):
             reading = observation.proximity_m.get(r)
             if reading is not None:
-                # A reading says whether we touch; the planned point is only a guess.
-                touching[i] = reading <= contact_range[i]
+                # A reading says whether we touch; the planned point is only a guess, good to
+                # the slack: a reading further out is another object brushed on the way
+                # (colour sorting's neighbours), not this one.
+                touching[i] = reading <= contact_range[i] and remaining[i] <= slack[i]
             oid = self.targets[r].object_id
             start = self._object_start.get(oid) if oid is not None else None
             if start is not None and oid is not None and oid in observation.object_poses:

@@ -36,7 +36,7 @@ from lfdc.skills_lib.learned.spec import ContactSpec, RewardMode
 from lfdc.skills_lib.manifest import sha256_file
 
 TOUCH_GAP_M = 0.004  # a tracked robot this close to the box's outline is touching it
-DEMO_CACHE_FORMAT = 3  # bump when what is cached changes
+DEMO_CACHE_FORMAT = 4  # bump when what is cached changes
 
 
 @dataclass(frozen=True)
@@ -98,32 +98,61 @@ def _touching(robots: np.ndarray, obj: np.ndarray, size_m: float, robot: RobotMo
     return count
 
 
-def _segment_frames(result: object, spec: ContactSpec, video: Path) -> tuple[int, int]:
+def _learnable_segments(result: object, spec: ContactSpec, video: Path) -> list[Any]:
+    """The compiled demo's segments of the skill's mode done by as many robots as it drives
+    (colour sorting: each robot's pushes of its own objects)."""
     task = result.task  # type: ignore[attr-defined]
-    frames = {k.id: k.frame for k in task.keypoints}
-    for seg in task.segments:
-        if seg.label == spec.mode:
-            return frames[seg.start], frames[seg.end]
-    labels = ", ".join(s.label for s in task.segments)
-    raise LfdcError(f"{video}: the compiled demo has no '{spec.mode}' segment (segments: {labels})")
+    found = [
+        seg
+        for seg in task.segments
+        if seg.label == spec.mode
+        and (seg.provenance is None or len(seg.provenance.robots) == spec.robots)
+    ]
+    if not found:
+        labels = ", ".join(s.label for s in task.segments)
+        raise LfdcError(
+            f"{video}: the compiled demo has no '{spec.mode}' segment of {spec.robots} "
+            f"robot(s) (segments: {labels})"
+        )
+    return found
 
 
-def _demo_goal(result: object, spec: ContactSpec, start: int) -> tuple[ContactGoal, np.ndarray]:
-    """The demo's goal (the zone's tracked centre, or a half turn from the start) and the
-    box's tracked poses."""
+def _track_of(result: object, entity_id: str | None, kinds: str) -> Any:
+    """The track a demo entity (object or zone) was compiled from, else None."""
+    task, tracks = result.task, result.tracks  # type: ignore[attr-defined]
+    ents = task.entities.objects if kinds == "object" else task.entities.zones
+    track_id = next((e.demo_track for e in ents if e.id == entity_id), None)
+    return next((o for o in tracks.objects if o.track_id == track_id), None)
+
+
+def _demo_goal(
+    result: object, spec: ContactSpec, seg: Any, start: int
+) -> tuple[ContactGoal, np.ndarray]:
+    """The segment's goal (its zone's tracked centre - the zone of the object's colour for a
+    sorting push - or a half turn from the start) and the object's tracked poses."""
     tracks = result.tracks  # type: ignore[attr-defined]
-    box = next(o for o in tracks.objects if o.kind == "object")
-    poses = np.column_stack([box.x, box.y, box.theta])
+    goal_spec = seg.goal
+    box = _track_of(result, getattr(goal_spec, "object", None), "object") or next(
+        o for o in tracks.objects if o.kind == "object"
+    )
+    theta = np.nan_to_num(box.theta, nan=0.0)  # a cylinder has no heading
+    poses = np.column_stack([box.x, box.y, theta])
     size = float(box.size_m[0])
     table = tuple(tracks.table_size_m)
+    shape = box.shape if box.shape == "cylinder" else "box"
     if spec.mode == "transport":
-        zone = next(o for o in tracks.objects if o.kind == "zone")
+        zones = [o for o in tracks.objects if o.kind == "zone"]
+        if goal_spec.type == "zone_by_attribute":
+            zone = next((z for z in zones if z.colour == box.colour), zones[0])
+        else:
+            zone = _track_of(result, getattr(goal_spec, "reference", None), "zone") or zones[0]
         goal = ContactGoal(
             (float(np.median(zone.x)), float(np.median(zone.y))),
             None,
             size,
             table,
             spec.position_tolerance_m,
+            object_shape=shape,
         )
     else:
         x0, y0, th0 = poses[start]
@@ -134,6 +163,7 @@ def _demo_goal(result: object, spec: ContactSpec, start: int) -> tuple[ContactGo
             table,
             spec.position_tolerance_m,
             spec.rotation_tolerance_rad,
+            object_shape=shape,
         )
     return goal, poses
 
@@ -149,21 +179,52 @@ def demo_transitions(
     compile_cache: Path | None = None,
     classifier: Any = None,
 ) -> DemoTransitions:
-    """One demo video -> its transitions from contact to goal (see the module docstring);
-    with ``classifier``, C(I) of each next frame enters the reward as in the env."""
+    """One demo video -> its transitions from contact to goal (see the module docstring),
+    every segment of the skill's mode and robot count; with ``classifier``, C(I) of each
+    next frame enters the reward as in the env."""
     result = compile_demo(video, compile_cache)
-    start, end = _segment_frames(result, spec, video)
-    goal, box = _demo_goal(result, spec, start)
     tracks = result.tracks
-    robots = np.stack(
-        [
-            np.column_stack([r.x, r.y, r.theta])
-            for r in sorted(tracks.robots, key=lambda r: r.robot_id)
-        ],
-        axis=1,
-    )  # (T, N, 3)
-    if robots.shape[1] != spec.robots:
-        raise LfdcError(f"{video}: {robots.shape[1]} robots tracked, the skill takes {spec.robots}")
+    by_id = {r.robot_id: r for r in tracks.robots}
+    frames_of = {k.id: k.frame for k in result.task.keypoints}
+    parts = []
+    for seg in _learnable_segments(result, spec, video):
+        ids = list(seg.provenance.robots) if seg.provenance is not None else sorted(by_id)
+        if len(ids) != spec.robots or not set(ids) <= set(by_id):
+            raise LfdcError(f"{video}: {len(ids)} robots tracked, the skill takes {spec.robots}")
+        robots = np.stack(
+            [np.column_stack([by_id[r].x, by_id[r].y, by_id[r].theta]) for r in ids], axis=1
+        )  # (T, N, 3)
+        start, end = frames_of[seg.start], frames_of[seg.end]
+        goal, box = _demo_goal(result, spec, seg, start)
+        settings = {
+            "reward": reward,
+            "prior": prior,
+            "residual_scale": residual_scale,
+            "action_repeat": action_repeat,
+            "classifier": classifier,
+        }
+        parts.append(_transitions(video, tracks, robots, box, goal, start, end, spec, **settings))
+    return DemoTransitions.concat(parts)
+
+
+def _transitions(
+    video: Path,
+    tracks: Any,
+    robots: np.ndarray,
+    box: np.ndarray,
+    goal: ContactGoal,
+    start: int,
+    end: int,
+    spec: ContactSpec,
+    *,
+    reward: RewardMode,
+    prior: bool,
+    residual_scale: float,
+    action_repeat: int,
+    classifier: Any,
+) -> DemoTransitions:
+    """One segment's transitions: robots (T, N, 3) and the object (T, 3) from ``start`` to
+    ``end``, sampled at the env's action period."""
     step = max(1, round(tracks.fps * CONTROL_DT_S * action_repeat))
     dt = step / tracks.fps
     frames = list(range(start, end - step + 1, step))

@@ -1,4 +1,4 @@
-"""The contact-skill env: two robots at contact, a box to push to its goal or turn in place.
+"""The contact-skill env: robots at contact, an object to push to its goal or turn in place.
 
 Built from a :class:`~lfdc.skills_lib.learned.spec.ContactSpec` (a task file's ``learn:``
 entry and its segment). Each episode is a fresh random scene of the family with the robots
@@ -36,6 +36,7 @@ from lfdc.skills_lib.learned.observation import (
 )
 from lfdc.skills_lib.learned.prior import PushPrior
 from lfdc.skills_lib.learned.reward import (
+    CONTACT_LOST_ALONE_S,
     CONTACT_LOST_S,
     ROBOTS_PRESSED_S,
     StepEvents,
@@ -106,6 +107,7 @@ class ContactEnv(gym.Env[np.ndarray, np.ndarray]):
         self.world: World | None = None
         self._max_steps = max(1, round(spec.episode_s / (CONTROL_DT_S * action_repeat)))
         self._hold_ticks = max(1, round(HOLD_S / CONTROL_DT_S))
+        self._lost_limit_s = CONTACT_LOST_S if n > 1 else CONTACT_LOST_ALONE_S
 
     # --- gymnasium API -------------------------------------------------------------------
 
@@ -124,6 +126,8 @@ class ContactEnv(gym.Env[np.ndarray, np.ndarray]):
             position_tolerance_m=self.contact.position_tolerance_m,
             rotation_tolerance_rad=self.contact.rotation_tolerance_rad,
             rotation_rad=self.contact.rotation_rad or np.pi,
+            robots=self.contact.robots,
+            family=self.contact.family,
         )
         self.episode = episode
         self.world = World(episode.scene)
@@ -189,14 +193,14 @@ class ContactEnv(gym.Env[np.ndarray, np.ndarray]):
         contacts = world.contacts()
         oid = self.episode_start.object_id
         touching = sum(frozenset((r, oid)) in contacts for r in self._robot_names)
-        pressed = frozenset(self._robot_names[:2]) in contacts
+        pressed = len(self._robot_names) > 1 and frozenset(self._robot_names[:2]) in contacts
         self._lost_ticks = 0 if touching else self._lost_ticks + 1
         self._pressed_ticks = self._pressed_ticks + 1 if pressed else 0
         failure = None
         if frozenset((oid, "wall")) in contacts:
             failure = "the object hit the table's edge"
-        elif self._lost_ticks * CONTROL_DT_S >= CONTACT_LOST_S:
-            failure = f"no robot touched the object for {CONTACT_LOST_S:.0f} s"
+        elif self._lost_ticks * CONTROL_DT_S >= self._lost_limit_s:
+            failure = f"no robot touched the object for {self._lost_limit_s:.0f} s"
         elif self._pressed_ticks * CONTROL_DT_S >= ROBOTS_PRESSED_S:
             failure = "the robots collided"
         probability = 0.0

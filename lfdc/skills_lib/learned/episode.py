@@ -3,7 +3,9 @@
 The apriori skills (approach, move_to_contact) leave the pushers at the contact planner's
 contact poses; an episode starts there, each robot a few millimetres and degrees off, so
 the policy learns from the pose it will be handed at run time without paying for the
-approach in every episode.
+approach in every episode. A scene with several objects (colour sorting) plays one of them,
+drawn from the scene's seed, pushed into the zone of its colour; the others stay where they
+are, in the way as they would be at run time.
 """
 
 from __future__ import annotations
@@ -43,12 +45,16 @@ class EpisodeStart:
 
 
 def contact_plan(
-    mode: ContactMode, object_pose: np.ndarray, size_m: float, goal: ContactGoal
+    mode: ContactMode,
+    object_pose: np.ndarray,
+    size_m: float,
+    goal: ContactGoal,
+    robots: int = 2,
 ) -> ContactPlan:
     """The contact planner's plan for this goal (the one the runtime's resolver uses)."""
-    footprint = footprint_for("box", size_m)
+    footprint = footprint_for(goal.object_shape, size_m)
     if mode == "transport":
-        return plan_push_contacts(object_pose, footprint, 2, goal_xy=np.asarray(goal.goal_xy))
+        return plan_push_contacts(object_pose, footprint, robots, goal_xy=np.asarray(goal.goal_xy))
     inset = (0.5 - ROTATE_ARM_FRACTION) * size_m
     return plan_rotate_contacts(object_pose, footprint, direction="ccw", corner_inset_m=inset)
 
@@ -61,15 +67,21 @@ def contact_start(
     position_tolerance_m: float = 0.05,
     rotation_tolerance_rad: float = math.radians(2.0),
     rotation_rad: float = HALF_TURN_RAD,
+    robots: int = 2,
+    family: str = "",
 ) -> EpisodeStart:
-    """Scene ``scene_seed`` of the mode's family with both robots at contact (plus noise)."""
-    scene = generate_scene(FAMILY_OF_MODE[mode], scene_seed, 2)
-    box = next(o for o in scene.objects if o.kind == "object")
+    """Scene ``scene_seed`` of ``family`` (default: the mode's own) with ``robots`` robots at
+    contact (plus noise)."""
+    scene = generate_scene(family or FAMILY_OF_MODE[mode], scene_seed, robots)
+    movable = [o for o in scene.objects if o.kind == "object"]
+    box = movable[int(rng.integers(len(movable)))] if len(movable) > 1 else movable[0]
     pose = np.array([box.x, box.y, box.theta])
     table = (scene.table.width_m, scene.table.height_m)
     if mode == "transport":
-        zone = scene.zones[0]
-        goal = ContactGoal((zone.x, zone.y), None, box.size_m, table, position_tolerance_m)
+        zone = next((z for z in scene.zones if z.colour == box.colour), scene.zones[0])
+        goal = ContactGoal(
+            (zone.x, zone.y), None, box.size_m, table, position_tolerance_m, object_shape=box.shape
+        )
     else:
         goal = ContactGoal(
             (box.x, box.y),
@@ -78,11 +90,13 @@ def contact_start(
             table,
             position_tolerance_m,
             rotation_tolerance_rad,
+            object_shape=box.shape,
         )
-    plan = contact_plan(mode, pose, box.size_m, goal)
+    plan = contact_plan(mode, pose, box.size_m, goal, robots)
     xy = plan.contact_xy + START_BACK_M * plan.face_normals
     xy = xy + rng.uniform(-START_POSITION_NOISE_M, START_POSITION_NOISE_M, xy.shape)
-    heading = plan.headings + rng.uniform(-START_HEADING_NOISE_RAD, START_HEADING_NOISE_RAD, 2)
+    noise = rng.uniform(-START_HEADING_NOISE_RAD, START_HEADING_NOISE_RAD, robots)
+    heading = plan.headings + noise
     robots = [
         r.model_copy(update={"x": float(x), "y": float(y), "theta": float(th)})
         for r, (x, y), th in zip(scene.robots, xy, heading, strict=True)

@@ -119,6 +119,12 @@ def learn_task(
         run_dir = store.root / RUNS_DIR / f"{name}-{config.run_key()}"
         compiled = store.root / RUNS_DIR / COMPILED_DIR
         scorer_dir = None
+        goal_type = next(s.goal.type for s in doc.task.segments if s.id == spec.segment_id)
+        if mode in ("full", "classifier") and goal_type != "object_pose":
+            raise LfdcError(
+                f"--reward {mode}: the goal classifier C(I) learns object_pose goals; segment "
+                f"'{spec.segment_id}' has a {goal_type} goal: learn it with --reward ik"
+            )
         if mode in ("full", "classifier"):
             scorer_dir = _classifier_dir(
                 demos, task_path, spec.segment_id, seed, store.root / RUNS_DIR, compiled

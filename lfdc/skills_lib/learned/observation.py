@@ -42,6 +42,7 @@ class ContactGoal:
     table_size_m: tuple[float, float]
     position_tolerance_m: float = 0.05
     rotation_tolerance_rad: float = math.radians(2.0)
+    object_shape: str = "box"  # box or cylinder (the prior's aim points follow its outline)
 
     @property
     def mode(self) -> ContactMode:

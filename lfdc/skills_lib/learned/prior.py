@@ -1,6 +1,6 @@
 """The PD pushing prior: wheel speeds from poses alone, the base a residual policy corrects.
 
-Transport: two robots behind the box, each aiming a little inside the box's rear face at its
+Transport: one robot, or two side by side, behind the box (or cylinder), each aiming a little inside the box's rear face at its
 own lateral offset from the push line (object -> goal), so re-aiming every tick steers the
 box as the line turns; the push slows as the box nears the goal and stops inside it.
 Rotate: a couple on opposite faces near opposite corners, each aiming at its corner's
@@ -35,6 +35,20 @@ GOAL_STOP_M = 0.015  # within this of the goal the pushers stop (the tolerance i
 # lateral offset per radian.
 STEER_GAIN_PER_M_RAD = 20.0
 STEER_MAX = 0.5  # steering changes a pusher's speed by at most this fraction
+# One pusher alone: it heads this many times the angle between its line to the object's
+# centre and the goal line past its line (at most SINGLE_STEER_MAX), toward a point this far
+# ahead, while within SINGLE_TOUCH_M of touching the object.
+SINGLE_STEER_GAIN = 3.0
+SINGLE_STEER_MAX = 1.2
+SINGLE_AIM_M = 0.05
+SINGLE_TOUCH_M = 0.02
+# ... and it goes round when its centre is less than this fraction of the touching distance
+# behind the object's centre, or further than this fraction of it to the side; round at
+# this speed, passing this far clear of the object.
+ROUND_BEHIND_FRACTION = 0.5
+ROUND_ACROSS_FRACTION = 0.8
+ROUND_SPEED_MPS = 0.08
+ROUND_STANDOFF_M = 0.02
 CATCH_UP_M = 0.02  # a pusher this far behind its slot makes the others wait
 # A pusher whose centre is less than this fraction of the box's side behind the box's
 # centre (along the push line) has slipped round it.
@@ -86,13 +100,18 @@ class PushPrior:
             return poses[:, :2], np.zeros(k), 0.0
         d = (np.asarray(self.goal.goal_xy) - obj[:2]) / to_go
         n = np.array([-d[1], d[0]])
-        reach = _box_support(self.goal.object_size_m, float(obj[2]), -d)
+        reach = _support(self.goal.object_shape, self.goal.object_size_m, float(obj[2]), -d)
         behind = obj[:2] - d * (reach + self.robot.size_m / 2 - PUSH_DEPTH_M)
         # Slots left to right of the push line; each robot takes the one on its side.
         lateral = (poses[:, :2] - obj[:2]) @ n
         order = np.argsort(np.argsort(-lateral))
         offsets = -(np.arange(k) - (k - 1) / 2.0)[order] * 2.0 * PUSH_LATERAL_M
         aims = behind + np.outer(offsets, n)
+        if k == 1:
+            aim, going_round = self._single_pusher_aim(poses[0], obj, d, reach, aims[0])
+            if going_round:
+                return aim[None], np.array([ROUND_SPEED_MPS]), 0.0
+            aims = aim[None]
         # Pushers closer than a robot's diagonal turn their corners into each other: each
         # aims away from its partner by what is missing.
         if k == 2:
@@ -115,6 +134,32 @@ class PushPrior:
         along = (poses[:, :2] - obj[:2]) @ d
         speeds[along > -BEHIND_FRACTION * self.goal.object_size_m] = 0.0
         return aims, np.clip(speeds, 0.0, None), min(PUSH_FEEDFORWARD_MPS, speed)
+
+    def _single_pusher_aim(
+        self, pose: np.ndarray, obj: np.ndarray, d: np.ndarray, reach: float, behind: np.ndarray
+    ) -> tuple[np.ndarray, bool]:
+        """(aim, going round) for one pusher. Touching the object, it steers it: the object moves
+        about along the line from the pusher to its centre, so the pusher heads past that line
+        on the far side of the goal line (SINGLE_STEER_GAIN times the error), sliding round the
+        object until the line points at the goal. Slipped beside the object (or in front), it
+        goes round it, as the demonstrator does: to a point beside it on its own side, then to
+        the rear point. Out of touch but behind, it drives to the rear point."""
+        rel = pose[:2] - obj[:2]
+        n = np.array([-d[1], d[0]])
+        along, across = float(rel @ d), float(rel @ n)
+        clear = reach + self.robot.size_m / 2
+        if along > -ROUND_BEHIND_FRACTION * clear or abs(across) > ROUND_ACROSS_FRACTION * clear:
+            side = 1.0 if across >= 0.0 else -1.0
+            rear = obj[:2] - d * (clear + ROUND_STANDOFF_M)
+            if along > -0.5 * clear:  # beside or ahead: first abeam of the object, clear of it
+                return obj[:2] + n * side * (clear + ROUND_STANDOFF_M) - d * 0.5 * clear, True
+            return rear, True
+        if float(np.hypot(*rel)) > clear + SINGLE_TOUCH_M:
+            return behind, False
+        line = math.atan2(-rel[1], -rel[0])
+        error = float(wrap_angle(line - math.atan2(d[1], d[0])))
+        heading = line + max(-SINGLE_STEER_MAX, min(SINGLE_STEER_MAX, SINGLE_STEER_GAIN * error))
+        return pose[:2] + SINGLE_AIM_M * np.array([math.cos(heading), math.sin(heading)]), False
 
     def _rotate_aims(
         self, poses: np.ndarray, obj: np.ndarray, goal_theta: float
@@ -168,8 +213,11 @@ def _rotate(points: np.ndarray, angle: float) -> np.ndarray:
     return points @ np.array([[c, s], [-s, c]])
 
 
-def _box_support(size_m: float, theta: float, direction: np.ndarray) -> float:
-    """How far a ``size_m`` square turned by ``theta`` reaches from its centre along ``direction``."""
+def _support(shape: str, size_m: float, theta: float, direction: np.ndarray) -> float:
+    """How far a ``size_m`` square turned by ``theta`` (or a cylinder of that diameter)
+    reaches from its centre along ``direction``."""
+    if shape == "cylinder":
+        return size_m / 2.0
     c, s = math.cos(theta), math.sin(theta)
     axes = np.array([[c, s], [-s, c]])
     return float(np.abs(axes @ direction).sum() * size_m / 2.0)

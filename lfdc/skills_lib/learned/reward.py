@@ -24,6 +24,7 @@ PROGRESS_SCALE: dict[ContactMode, float] = {"transport": 0.1, "rotate": 1.0}  # 
 KEYPOINT_BONUS = 1.0  # the segment's end keypoint reached
 NAIVE_SCALE = 0.1  # naive reward: the w2 weight's size, so returns compare across rewards
 CONTACT_LOST_S = 2.0  # no robot touching the object this long: the push has failed
+CONTACT_LOST_ALONE_S = 6.0  # ... for one pusher, which may go round the object to re-push
 ROBOTS_PRESSED_S = 1.0  # robots touching each other this long: colliding, not brushing
 
 
@@ -71,6 +72,7 @@ def step_reward(
 
 
 __all__ = [
+    "CONTACT_LOST_ALONE_S",
     "CONTACT_LOST_S",
     "ROBOTS_PRESSED_S",
     "StepEvents",

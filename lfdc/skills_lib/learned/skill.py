@@ -3,8 +3,8 @@
 Follows the skill lifecycle (:mod:`lfdc.skills_lib.base`): ``setup`` loads the stored
 folder (every file's sha256 checked first), ``initialise`` takes the object_pose targets
 the runtime's resolver planned (``target.object_id`` and ``target.params``:
-``object_goal_xy``, ``object_goal_theta``, ``position_tolerance_m``,
-``rotation_tolerance_rad``, ``table_size``), ``update`` builds the same observation the env
+``object_goal_xy``, ``object_goal_theta``, ``object_size_m``, ``object_shape``,
+``position_tolerance_m``, ``rotation_tolerance_rad``, ``table_size``), ``update`` builds the same observation the env
 built and acts every control period of the training env (10 Hz times the action repeat),
 returning SUCCESS once the object has met its goal for the env's hold time.
 """
@@ -87,6 +87,7 @@ class LearnedSkill(Skill):
             table_size_m=tuple(float(v) for v in p["table_size"]),  # type: ignore[arg-type]
             position_tolerance_m=float(p.get("position_tolerance_m", 0.05)),
             rotation_tolerance_rad=float(p.get("rotation_tolerance_rad", np.radians(2.0))),
+            object_shape=str(p.get("object_shape", "box")),
         )
         self.prior = PushPrior(self.goal, DEFAULT_ROBOT)
         self._action = np.zeros(2 * self.robots_n, dtype=np.float32)

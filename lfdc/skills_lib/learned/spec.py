@@ -11,7 +11,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any, Literal, get_args
 
-from lfdc.dsl.goals import ObjectPoseGoal
+from lfdc.dsl.goals import ObjectPoseGoal, ZoneByAttributeGoal
 from lfdc.dsl.graph import LearnSpec, RewardSpec, TaskGraph
 from lfdc.errors import LfdcError
 from lfdc.skills_lib.learned.observation import ContactMode
@@ -23,6 +23,9 @@ REWARD_MODES: tuple[str, ...] = get_args(RewardMode)
 # 25-40 cm in about 10 s and turns it half round in about 8 s; longer episodes only add
 # stuck tails to the replay buffer.
 EPISODE_S: dict[ContactMode, float] = {"transport": 25.0, "rotate": 25.0}
+# How many robots a learned skill of each mode can drive: a push by one robot (colour
+# sorting's small objects) or two side by side; a turn by a couple on opposite faces.
+ROBOT_COUNTS: dict[ContactMode, tuple[int, ...]] = {"transport": (1, 2), "rotate": (2,)}
 
 
 @dataclass(frozen=True)
@@ -40,6 +43,9 @@ class ContactSpec:
     w1_classifier: float
     w2_keypoint: float
     w3_failure: float
+    # The task family whose randomised scenes the episodes play ("" in skills stored before
+    # it was recorded: the mode's own family, object_transport or object_rotate).
+    family: str = ""
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -77,24 +83,27 @@ def learn_entries(task: TaskGraph, skill: str | None = None) -> list[LearnSpec]:
 
 
 def contact_spec(task: TaskGraph, entry: LearnSpec) -> ContactSpec:
-    """The :class:`ContactSpec` of ``entry``'s first segment (an ``object_pose`` goal)."""
+    """The :class:`ContactSpec` of ``entry``'s first segment (an ``object_pose`` goal, or a
+    ``zone_by_attribute`` push into the zone of the object's colour)."""
     segments = {s.id: s for s in task.segments}
     seg_id = entry.segments[0]
     if seg_id not in segments:
         raise LfdcError(f"learn[{entry.skill}]: segment '{seg_id}' is not in the task")
     seg = segments[seg_id]
     goal = seg.goal
-    if not isinstance(goal, ObjectPoseGoal):
+    if not isinstance(goal, ObjectPoseGoal | ZoneByAttributeGoal):
         raise LfdcError(
-            f"segments[{seg_id}].goal: a learned contact skill needs an object_pose goal, "
-            f"got '{goal.type}'"
+            f"segments[{seg_id}].goal: a learned contact skill needs an object_pose or "
+            f"zone_by_attribute goal, got '{goal.type}'"
         )
-    mode: ContactMode = "transport" if goal.rotation_rad is None else "rotate"
+    rotation = getattr(goal, "rotation_rad", None)
+    mode: ContactMode = "transport" if rotation is None else "rotate"
     roles = {r.id: r for r in task.entities.roles}
     robots = sum(roles[r].robots.min for r in seg.roles if r in roles)
-    if robots != 2:
+    if robots not in ROBOT_COUNTS[mode]:
+        counts = " or ".join(map(str, ROBOT_COUNTS[mode]))
         raise LfdcError(
-            f"segments[{seg_id}].roles: learned contact skills are trained for 2 robots, "
+            f"segments[{seg_id}].roles: learned {mode} skills drive {counts} robots, "
             f"the roles need {robots}"
         )
     weights: RewardSpec = entry.reward
@@ -104,12 +113,13 @@ def contact_spec(task: TaskGraph, entry: LearnSpec) -> ContactSpec:
         mode=mode,
         robots=robots,
         position_tolerance_m=goal.position_tolerance_m,
-        rotation_tolerance_rad=goal.rotation_tolerance_rad,
-        rotation_rad=goal.rotation_rad if goal.rotation_rad is not None else 0.0,
+        rotation_tolerance_rad=getattr(goal, "rotation_tolerance_rad", math.radians(2.0)),
+        rotation_rad=rotation if rotation is not None else 0.0,
         episode_s=min(seg.timeout_s, EPISODE_S[mode]),
         w1_classifier=weights.w1_classifier,
         w2_keypoint=weights.w2_keypoint,
         w3_failure=weights.w3_failure,
+        family=task.family or "",
     )
 
 
@@ -120,6 +130,7 @@ def default_rotation_ok(spec: ContactSpec) -> bool:
 
 __all__ = [
     "REWARD_MODES",
+    "ROBOT_COUNTS",
     "ContactSpec",
     "RewardMode",
     "check_reward_mode",
