@@ -46,10 +46,11 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = Path(__file__).parent / "results" / "sorting.json"
 TARGET = 0.90  # issue 20; the paper reports 88 % (Table II) and 77 % (its text)
 # Colour-sorting demo seeds used while developing: 0-11 (tests), 61000-61019, 62000-62039,
-# 63000-63079 (bench_demonstrators), 64000 (a compile check).
-DEMO_SEED = 65000
+# 63000-63079 (bench_demonstrators), 64000, 65000 (the runtime's sorting work, with trial
+# scenes 65100-65129, 300000+, 310000+ and 320000+).
+DEMO_SEED = 67000
+TRIAL_SEED = 67100
 LEARN_SEED = 66000  # the learning demos: 66000 on
-TRIAL_SEED = 65100
 
 
 def store_digest(root: Path) -> str:

@@ -17,7 +17,7 @@ half turn is always measured from where the object was when turning began.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -27,7 +27,13 @@ from lfdc.dsl.goals import ContactGoal, ObjectPoseGoal, ZoneByAttributeGoal
 from lfdc.errors import PlanError
 from lfdc.robot import DEFAULT_ROBOT
 from lfdc.runtime.allocation import allocate_slots
-from lfdc.runtime.goals import FACE_TOLERANCE_RAD, GoalResolver, WorldView, approach_path
+from lfdc.runtime.goals import (
+    FACE_TOLERANCE_RAD,
+    GoalResolver,
+    WorldView,
+    approach_path,
+    try_approach_path,
+)
 from lfdc.runtime.planner import (
     ROBOT_RADIUS_M,
     ContactPlan,
@@ -58,6 +64,11 @@ PRECONTACT_PITCH_M = DEFAULT_ROBOT.size_m * math.sqrt(2) + 0.006
 # close to the robot's own spot (then no path could reach the spot; the right of way sorts
 # them out).
 WAITING_CLEAR_M = 2 * DEFAULT_ROBOT.size_m
+# A contact spot is crowded closer than this to the table's edge, or than another object's
+# circumradius plus a turning robot's half-diagonal plus CROWD_MARGIN_M to its centre.
+CROWD_EDGE_M = DEFAULT_ROBOT.size_m
+ROBOT_HALF_DIAGONAL_M = DEFAULT_ROBOT.size_m / math.sqrt(2)
+CROWD_MARGIN_M = 0.005
 
 
 class ContactResolver(GoalResolver):
@@ -91,8 +102,33 @@ class ContactResolver(GoalResolver):
             return self._rotate_plan(view, pose, footprint, spec.size_m)
         return plan_push_contacts(
             pose, footprint, len(self.robots), goal_xy=self._toward_xy(view),
-            standoff_m=standoff, segment_id=self.segment.id,
+            standoff_m=standoff, segment_id=self.segment.id, crowded=self._crowded(view, oid),
         )  # fmt: skip
+
+    def _crowded(self, view: WorldView, oid: str) -> Callable[[np.ndarray], bool]:
+        """Whether a robot centre at a point would stand in another object's way or at the
+        table's edge (colour sorting's objects stand a few centimetres apart)."""
+        others = [
+            (
+                np.asarray(view.object_poses[o][:2], dtype=float),
+                footprint_for(spec.shape, spec.size_m).bounding_radius_m,
+            )
+            for o, spec in view.objects.items()
+            if o != oid and o in view.object_poses
+        ]
+        w, h = view.table_size
+
+        def crowded(xy: np.ndarray) -> bool:
+            if not (CROWD_EDGE_M <= xy[0] <= w - CROWD_EDGE_M):
+                return True
+            if not (CROWD_EDGE_M <= xy[1] <= h - CROWD_EDGE_M):
+                return True
+            return any(
+                float(np.linalg.norm(xy - c)) < r + ROBOT_HALF_DIAGONAL_M + CROWD_MARGIN_M
+                for c, r in others
+            )
+
+        return crowded
 
     def _rotate_plan(
         self, view: WorldView, pose: np.ndarray, footprint: Any, size_m: float
@@ -171,11 +207,14 @@ class ContactResolver(GoalResolver):
         inside = ROBOT_RADIUS_M <= entry[0] <= w - ROBOT_RADIUS_M and (
             ROBOT_RADIUS_M <= entry[1] <= h - ROBOT_RADIUS_M
         )
-        goal = entry if inside else spot
-        path = approach_path(
-            view.robot_poses[robot], goal, obstacles, others, view.table_size, self.segment.id
-        )
-        return np.vstack([path, spot[None, :]]) if inside else path
+        start = view.robot_poses[robot]
+        if inside:  # the entry may be crowded (colour sorting): then the spot itself
+            path = try_approach_path(
+                start, entry, obstacles, others, view.table_size, self.segment.id
+            )
+            if path is not None:
+                return np.vstack([path, spot[None, :]])
+        return approach_path(start, spot, obstacles, others, view.table_size, self.segment.id)
 
 
 def spread(points: np.ndarray, pitch_m: float = PRECONTACT_PITCH_M) -> np.ndarray:

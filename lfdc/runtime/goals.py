@@ -364,6 +364,19 @@ def approach_path(
     Falls back to the straight line when no path clears even the hard obstacles (a robot
     already touching one): the skill's stall check and the executor's watchdog take over.
     """
+    path = try_approach_path(start_pose, goal_xy, obstacles, soft_obstacles, table_size, segment_id)
+    return path if path is not None else np.asarray(goal_xy, dtype=float).reshape(1, 2)
+
+
+def try_approach_path(
+    start_pose: np.ndarray,
+    goal_xy: np.ndarray,
+    obstacles: Sequence[Obstacle],
+    soft_obstacles: Sequence[Obstacle],
+    table_size: tuple[float, float],
+    segment_id: str,
+) -> np.ndarray | None:
+    """:func:`approach_path`'s waypoints, or None where no path clears the hard obstacles."""
     for clearance in (PATH_CLEARANCE_M, MIN_PATH_CLEARANCE_M):
         for obs in ([*obstacles, *soft_obstacles], list(obstacles)):
             try:
@@ -373,7 +386,7 @@ def approach_path(
                 )  # fmt: skip
             except PlanError:
                 continue
-    return np.asarray(goal_xy, dtype=float).reshape(1, 2)
+    return None
 
 
 __all__ = [

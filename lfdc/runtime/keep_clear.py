@@ -6,8 +6,9 @@ right beside the next object's contact spot or across its lane to the zone. Path
 goes round a waiting robot, but it cannot reach a spot the waiting robot stands on, and the
 right of way only stops robots. So every control tick a waiting robot closer than
 ``KEEP_CLEAR_M`` to a working robot, its target, its planned path or the pushed object's
-lane drives straight away from the nearest of them (backwards if that is quicker), sliding
-along the table's edge rather than into it; the demonstrator's partner does the same.
+lane drives away from them (the nearest weighing most; backwards if that is quicker),
+sliding along the table's edge rather than into it; the demonstrator's partner does the
+same.
 """
 
 from __future__ import annotations
@@ -51,10 +52,14 @@ def keep_clear(
     for i in np.flatnonzero(waiting):
         rel = poses[i, :2] - points
         dist = np.linalg.norm(rel, axis=1)
-        k = int(np.argmin(dist))
-        if dist[k] >= KEEP_CLEAR_M:
+        near = dist < KEEP_CLEAR_M
+        if not near.any():
             continue
-        away = rel[k] / dist[k] if dist[k] > 1e-9 else np.array([1.0, 0.0])
+        # Away from all of them at once, the nearest weighing most: away from the nearest
+        # alone dithers between a path on one side and a target on the other.
+        push = (rel[near] / np.maximum(dist[near], 1e-6)[:, None] ** 2).sum(axis=0)
+        size = float(np.linalg.norm(push))
+        away = push / size if size > 1e-9 else np.array([1.0, 0.0])
         # Slide along an edge the robot is pressed against instead of driving into it.
         at_edge = ((poses[i, :2] <= lo) & (away < 0)) | ((poses[i, :2] >= hi) & (away > 0))
         away = np.where(at_edge, 0.0, away)

@@ -15,6 +15,7 @@ Positions are robot centres (a robot radius off the face), headings face the obj
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -23,6 +24,13 @@ import numpy as np
 from lfdc.errors import PlanError
 from lfdc.runtime.planner.feasibility import where
 from lfdc.runtime.planner.geometry import ROBOT_RADIUS_M, Disc, Footprint, Polygon, rotation
+
+# A pushed face may be this far off the push (rad) when the rear face's spot is crowded: the
+# single pusher's prior steers the object round to the goal from there.
+PUSH_FACE_SLACK_RAD = math.radians(60.0)
+# ... judged at this standoff (the compiled approaches stop 1-4.5 cm out) whatever the
+# segment's own, so the approach and the move-to-contact after it pick the same face.
+CROWD_PROBE_M = 0.05
 
 
 @dataclass(frozen=True)
@@ -80,6 +88,7 @@ def plan_push_contacts(
     standoff_m: float = 0.03,
     min_overlap_m: float = 0.005,
     segment_id: str = "",
+    crowded: Callable[[np.ndarray], bool] | None = None,
 ) -> ContactPlan:
     """Contacts for ``n_robots`` pushing the object along ``push_direction`` or to ``goal_xy``.
 
@@ -112,7 +121,7 @@ def plan_push_contacts(
         headings = np.arctan2(-normals[:, 1], -normals[:, 0])
         return ContactPlan(contact, pre, headings, normals, np.full(n_robots, -1))
     starts, normals = _faces(footprint, pose)
-    face = int(np.argmax(-normals @ direction))
+    face = _pushed_face(starts, normals, direction, robot_radius_m, crowded)
     a, b = starts[face], starts[(face + 1) % len(starts)]
     length = float(np.linalg.norm(b - a))
     # Even parts of the face, or a robot diameter plus 2 mm apart if the face is short;
@@ -133,6 +142,29 @@ def plan_push_contacts(
     return ContactPlan(
         contact, pre, headings, np.tile(normal, (n_robots, 1)), np.full(n_robots, face)
     )
+
+
+def _pushed_face(
+    starts: np.ndarray,
+    normals: np.ndarray,
+    direction: np.ndarray,
+    robot_radius_m: float,
+    crowded: Callable[[np.ndarray], bool] | None,
+) -> int:
+    """The face whose inward normal is closest to the push; with ``crowded`` (whether a
+    robot centre there would stand in another object's way), the next best face within
+    PUSH_FACE_SLACK_RAD of the push when the best one's pre-contact spot is crowded."""
+    order = np.argsort(normals @ direction)  # most opposed (the rear face) first
+    best = int(order[0])
+    if crowded is None:
+        return best
+    for face in order:
+        if -float(normals[face] @ direction) < math.cos(PUSH_FACE_SLACK_RAD):
+            break
+        middle = 0.5 * (starts[face] + starts[(face + 1) % len(starts)])
+        if not crowded(middle + (robot_radius_m + CROWD_PROBE_M) * normals[face]):
+            return int(face)
+    return best
 
 
 def _couple_point(
