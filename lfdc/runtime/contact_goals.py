@@ -102,7 +102,9 @@ class ContactResolver(GoalResolver):
             return self._rotate_plan(view, pose, footprint, spec.size_m)
         return plan_push_contacts(
             pose, footprint, len(self.robots), goal_xy=self._toward_xy(view),
-            standoff_m=standoff, segment_id=self.segment.id, crowded=self._crowded(view, oid),
+            standoff_m=standoff, segment_id=self.segment.id,
+            # One pusher may take a side face (its prior steers); a team keeps the rear one.
+            crowded=self._crowded(view, oid) if len(self.robots) == 1 else None,
         )  # fmt: skip
 
     def _crowded(self, view: WorldView, oid: str) -> Callable[[np.ndarray], bool]:

@@ -10,11 +10,13 @@ small objects) steers the object it touches and goes round it when it slipped of
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from lfdc.dsl.taskfile import load_task
+from lfdc.skills_lib.learned.config import LearnConfig
 from lfdc.skills_lib.learned.env import ContactEnv
 from lfdc.skills_lib.learned.episode import contact_start
 from lfdc.skills_lib.learned.observation import ContactGoal
@@ -106,3 +108,15 @@ def test_one_pusher_alone_sorts_objects_of_either_shape() -> None:
             done = term or trunc
         assert info["is_success"], (seed, info["verdict"])
     assert shapes == {"box", "cylinder"}
+
+
+def test_a_one_robot_and_a_two_robot_transport_never_share_a_run() -> None:
+    # Learned into one store under one name, they resumed each other's checkpoints (SB3:
+    # "observation spaces do not match") before the spec entered the run's key.
+    task = load_task(EXAMPLES["transport"]).task
+    two = contact_spec(task, learn_entries(task)[0])
+    one = sorting_spec()
+    config = LearnConfig()
+    assert config.run_key(one.to_json()) != config.run_key(two.to_json())
+    renamed = replace(two, skill="transport@7")  # the name alone does not make a new run
+    assert config.run_key(renamed.to_json()) == config.run_key(two.to_json())

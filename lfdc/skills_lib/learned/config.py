@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, replace
 from typing import Any, Literal
 
@@ -69,11 +70,15 @@ class LearnConfig:
         d["net_arch"] = tuple(d["net_arch"])
         return cls(**d)
 
-    def run_key(self) -> str:
-        """What identifies a run for resuming: every setting except the budget's size."""
+    def run_key(self, spec: Mapping[str, Any] | None = None) -> str:
+        """What identifies a run for resuming: every setting except the budget's size, and
+        what is learned (``spec``, a ContactSpec's JSON, but for the skill's name): a
+        one-robot and a two-robot transport never share a run."""
         d = self.to_json()
         for k in ("budget_s", "max_steps", "checkpoint_every_s", "eval_scenes", "select_every_s"):
             d.pop(k)
+        if spec is not None:
+            d["spec"] = {k: v for k, v in spec.items() if k != "skill"}
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
 
 

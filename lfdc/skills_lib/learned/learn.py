@@ -273,7 +273,7 @@ def train(
 
     torch.set_num_threads(1)  # the fastest setting here; the envs have the other core
     run_dir.mkdir(parents=True, exist_ok=True)
-    run_key = config.run_key()
+    run_key = config.run_key(spec.to_json())
     demo, sources = None, []
     if config.demos and demos_dir is not None:
         demo, sources = load_demos(

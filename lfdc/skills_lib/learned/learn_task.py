@@ -116,7 +116,7 @@ def learn_task(
             raise LfdcError(f"segments[{spec.segment_id}]: rotate skills learn a half turn only")
         config = config_for_reward(mode, seed=seed, budget_s=budget_s, **(overrides or {}))
         name, _, version = entry.skill.partition("@")
-        run_dir = store.root / RUNS_DIR / f"{name}-{config.run_key()}"
+        run_dir = store.root / RUNS_DIR / f"{name}-{config.run_key(spec.to_json())}"
         compiled = store.root / RUNS_DIR / COMPILED_DIR
         scorer_dir = None
         goal_type = next(s.goal.type for s in doc.task.segments if s.id == spec.segment_id)
