@@ -244,7 +244,8 @@ def _sorting(d: dict[str, Any]) -> str:
     skills = d.get("transport_skills") or {}
     described = "; ".join(
         f"{ref}: {s['description']}, {s['robots'][0]} robot(s), from {s['demos']} demos, "
-        f"{s['metrics'].get('env_steps', '?')} env steps"
+        f"{s['metrics'].get('env_steps', '?')} env steps, policy kept from step "
+        f"{s['metrics'].get('selected_at_env_steps', '?')}"
         for ref, s in skills.items()
     )
     return (
