@@ -2,14 +2,16 @@
 
 Each job is one Ray task. The arguments every job shares go into the object store once
 (``ray.put``), and this process's own ``lfdc`` package travels with the run
-(``runtime_env`` ``py_modules``), so a node runs the very code that made the pool's results
-and needs no copy of the task files or skills. A task whose worker dies is rerun elsewhere
+(``runtime_env`` ``py_modules``) unless the workers already import a byte-identical copy, so
+a node runs the very code that made the pool's results and needs no copy of the task files
+or skills. A task whose worker dies is rerun elsewhere
 (``max_retries``), and each result carries its attempt number, so the results say how many
 were rerun. Ctrl-C (or any error) cancels every task not yet done.
 """
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import os
 import socket
@@ -29,6 +31,8 @@ INSTALL_HINT = "install it with: pip install 'lfdc[ray]'"
 REACH_TIMEOUT_S = 5.0
 # Seconds between progress checks while no job has finished (keeps Ctrl-C responsive).
 WAIT_S = 0.5
+# Seconds a worker may take to say which lfdc it imports before lfdc is shipped instead.
+PROBE_TIMEOUT_S = 20.0
 
 
 def _ray() -> Any:
@@ -41,23 +45,67 @@ def _ray() -> Any:
 
 def connect(address: str) -> Any:
     """The ``ray`` module, connected to the cluster at ``address`` (``auto``: the one this
-    machine's ``ray start`` made); a second call in one process reuses the connection."""
+    machine's ``ray start`` made); a second call in one process reuses the connection.
+
+    This process's ``lfdc`` travels with the run (``py_modules``) unless the cluster's
+    workers already import this very copy (the same files, byte for byte: a cluster started
+    from this environment): then the workers the cluster has started already take the
+    jobs, with no new runtime environment to build and no new workers to start.
+    """
     ray = _ray()
     if ray.is_initialized():
         return ray
     asked, address = address, _resolve(address)
     _check_reachable(address, asked if asked == address else f"{asked} ({address})")
+    _init(ray, address, runtime_env=None)
+    if not _workers_have_this_lfdc(ray):
+        ray.shutdown()
+        _init(
+            ray,
+            address,
+            runtime_env={"py_modules": [str(LFDC_PACKAGE)], "excludes": ["__pycache__"]},
+        )
+    return ray
+
+
+def _init(ray: Any, address: str, runtime_env: dict[str, Any] | None) -> None:
     try:
         ray.init(
             address=address,
-            runtime_env={"py_modules": [str(LFDC_PACKAGE)], "excludes": ["__pycache__"]},
+            runtime_env=runtime_env,
             logging_level=logging.ERROR,
             log_to_driver=False,
         )
     except (ConnectionError, ValueError, RuntimeError, TimeoutError) as exc:
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
         raise ClusterError(f"--ray {address}: cannot reach a Ray cluster: {first}") from None
-    return ray
+
+
+def package_digest(root: Path = LFDC_PACKAGE) -> str:
+    """sha256 over every file of the ``lfdc`` package at ``root`` (paths and bytes, caches
+    aside): what says two copies run the same code."""
+    digest = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts):
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
+def _worker_digest() -> str | None:
+    """On a worker: the digest of the ``lfdc`` it imports, or None without one."""
+    try:
+        import lfdc as worker_lfdc
+    except ImportError:
+        return None
+    return package_digest(Path(worker_lfdc.__file__).resolve().parent)
+
+
+def _workers_have_this_lfdc(ray: Any) -> bool:
+    """Whether a worker of the cluster (no runtime environment) imports this very lfdc."""
+    try:
+        theirs = ray.get(ray.remote(_worker_digest).remote(), timeout=PROBE_TIMEOUT_S)
+    except Exception:  # no worker in time, or one that cannot run the probe: ship lfdc
+        return False
+    return bool(theirs) and theirs == package_digest()
 
 
 def _resolve(address: str) -> str:

@@ -264,3 +264,49 @@ def test_a_learned_skill_travels_with_the_trials_not_through_the_workers_disk(
     assert key(on_ray.results) == key(pool.trials)
     ran = [s for t in on_ray.results for s in t.segments if s["id"] == "s_transport"]
     assert ran and all(s["attempts"] >= 1 for s in ran), ran
+
+
+def test_lfdc_travels_only_to_workers_without_this_very_copy(
+    ray_cluster: dict[str, str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # A cluster started from this environment imports these very files: its running
+    # workers take the jobs (no runtime environment to build, no workers to start). Any
+    # other copy (here: one whose digest differs) gets this process's lfdc shipped.
+    import ray
+
+    from lfdc.runtime import ray_backend
+
+    def lfdc_file() -> str:
+        import lfdc as worker_lfdc
+
+        return str(Path(worker_lfdc.__file__).resolve())
+
+    ray.shutdown()
+    try:
+        ray_backend.connect(ray_cluster["address"])
+        assert "py_modules" not in ray.get_runtime_context().runtime_env
+        here = Path(ray.get(ray.remote(lfdc_file).remote(), timeout=60))
+        assert here.parent == ray_backend.LFDC_PACKAGE
+    finally:
+        ray.shutdown()
+    monkeypatch.setattr(ray_backend, "package_digest", lambda root=None: "another lfdc")
+    try:
+        ray_backend.connect(ray_cluster["address"])
+        shipped = ray.get_runtime_context().runtime_env["py_modules"]
+        assert len(shipped) == 1  # this process's package, uploaded for the run's workers
+    finally:
+        ray.shutdown()
+
+
+def test_the_package_digest_follows_every_byte(tmp_path: Path) -> None:
+    from lfdc.runtime.ray_backend import package_digest
+
+    (tmp_path / "pkg").mkdir()
+    (tmp_path / "pkg" / "a.py").write_text("x = 1\n")
+    (tmp_path / "pkg" / "__pycache__").mkdir()
+    (tmp_path / "pkg" / "__pycache__" / "a.pyc").write_bytes(b"cache")
+    before = package_digest(tmp_path / "pkg")
+    (tmp_path / "pkg" / "__pycache__" / "a.pyc").write_bytes(b"other cache")
+    assert package_digest(tmp_path / "pkg") == before  # caches aside
+    (tmp_path / "pkg" / "a.py").write_text("x = 2\n")
+    assert package_digest(tmp_path / "pkg") != before
