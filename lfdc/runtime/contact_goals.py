@@ -240,7 +240,7 @@ class ObjectPoseResolver(GoalResolver):
     def tolerance_m(self) -> float:
         return self.goal.position_tolerance_m
 
-    def _object_goal(self, view: WorldView) -> tuple[np.ndarray, float | None]:
+    def object_goal(self, view: WorldView) -> tuple[np.ndarray, float | None]:
         """(goal xy, goal heading or None), fixed at the segment's first attempt."""
         if "object_goal" in self.memory:
             return self.memory["object_goal"]  # type: ignore[no-any-return]
@@ -269,7 +269,7 @@ class ObjectPoseResolver(GoalResolver):
         return xy, theta
 
     def resolve(self, view: WorldView) -> dict[int, SkillTarget]:
-        xy, theta = self._object_goal(view)
+        xy, theta = self.object_goal(view)
         oid = self.scene_object(self.goal.object)
         params = {
             "object_goal_xy": xy,
@@ -294,7 +294,7 @@ class ObjectPoseResolver(GoalResolver):
 
     def object_errors(self, view: WorldView) -> tuple[float, float]:
         """The object's distance from its goal (m) and heading error (rad, 0 without one)."""
-        xy, theta = self._object_goal(view)
+        xy, theta = self.object_goal(view)
         pose = self.object_pose(view, self.goal.object)
         turn = 0.0 if theta is None else abs(float(wrap_angle(float(pose[2]) - theta)))
         return float(np.linalg.norm(pose[:2] - xy)), turn
@@ -316,7 +316,7 @@ class ZoneByAttributeResolver(ObjectPoseResolver):
 
     goal: ZoneByAttributeGoal  # type: ignore[assignment]
 
-    def _object_goal(self, view: WorldView) -> tuple[np.ndarray, float | None]:
+    def object_goal(self, view: WorldView) -> tuple[np.ndarray, float | None]:
         if "object_goal" not in self.memory:
             goal = self.goal
             if goal.attribute != "colour":

@@ -37,7 +37,7 @@ from lfdc.errors import LfdcError
 from lfdc.runtime.avoidance import give_way
 from lfdc.runtime.binding import Binding, bind
 from lfdc.runtime.camera_sensing import Sensed, Sensor, StateSensor
-from lfdc.runtime.contact_goals import zone_centres
+from lfdc.runtime.contact_goals import ObjectPoseResolver, zone_centres
 from lfdc.runtime.goals import WorldView
 from lfdc.runtime.keep_clear import keep_clear, lane_points
 from lfdc.runtime.preflight import require_skills
@@ -231,9 +231,9 @@ class Executor:
                     path.append(np.asarray(target.position[:2], dtype=float))
                 points += [lane_points(a, b) for a, b in itertools.pairwise(path)]
                 points.append(here[None])
-            if run.segment.goal.type in PLACING_GOAL_TYPES:
-                goal_xy = run.resolver._object_goal(view)[0]  # type: ignore[attr-defined]
-                obj = run.resolver.object_pose(view, run.segment.goal.object)  # type: ignore[attr-defined]
+            if isinstance(run.resolver, ObjectPoseResolver):  # the pushed object's lane
+                goal_xy = run.resolver.object_goal(view)[0]
+                obj = run.resolver.object_pose(view, run.resolver.goal.object)
                 points.append(lane_points(obj, goal_xy))
         if not points or not waiting.any():
             return np.zeros((len(self.robot_index), 2))

@@ -1,8 +1,9 @@
 """The PD pushing prior: wheel speeds from poses alone, the base a residual policy corrects.
 
-Transport: one robot, or two side by side, behind the box (or cylinder), each aiming a little inside the box's rear face at its
-own lateral offset from the push line (object -> goal), so re-aiming every tick steers the
-box as the line turns; the push slows as the box nears the goal and stops inside it.
+Transport: two robots side by side behind the box, each aiming a little inside its rear face
+at its own lateral offset from the push line (object -> goal), so re-aiming every tick steers
+the box as the line turns; the push slows as the box nears the goal and stops inside it. One
+robot alone (a small box or cylinder) steers what it touches and goes round it if it slips.
 Rotate: a couple on opposite faces near opposite corners, each aiming at its corner's
 contact point turned ahead by a lead angle that shrinks with the turn still to go, so the
 box slows into the target heading. Robots take the slots that are nearest to them.
@@ -139,21 +140,21 @@ class PushPrior:
         self, pose: np.ndarray, obj: np.ndarray, d: np.ndarray, reach: float, behind: np.ndarray
     ) -> tuple[np.ndarray, bool]:
         """(aim, going round) for one pusher. Touching the object, it steers it: the object moves
-        about along the line from the pusher to its centre, so the pusher heads past that line
-        on the far side of the goal line (SINGLE_STEER_GAIN times the error), sliding round the
-        object until the line points at the goal. Slipped beside the object (or in front), it
-        goes round it, as the demonstrator does: to a point beside it on its own side, then to
-        the rear point. Out of touch but behind, it drives to the rear point."""
+        about along the line from the pusher to its centre, so the pusher turns away from the
+        goal line by SINGLE_STEER_GAIN times that line's angle to it, sliding round the object
+        until the line points at the goal. Slipped beside the object (or in front), it goes
+        round it, as the demonstrator does: abeam of it on its own side, then to the rear
+        point. Out of touch but behind, it drives to the rear point."""
         rel = pose[:2] - obj[:2]
         n = np.array([-d[1], d[0]])
         along, across = float(rel @ d), float(rel @ n)
         clear = reach + self.robot.size_m / 2
         if along > -ROUND_BEHIND_FRACTION * clear or abs(across) > ROUND_ACROSS_FRACTION * clear:
-            side = 1.0 if across >= 0.0 else -1.0
-            rear = obj[:2] - d * (clear + ROUND_STANDOFF_M)
-            if along > -0.5 * clear:  # beside or ahead: first abeam of the object, clear of it
-                return obj[:2] + n * side * (clear + ROUND_STANDOFF_M) - d * 0.5 * clear, True
-            return rear, True
+            if along > -ROUND_BEHIND_FRACTION * clear:  # beside or ahead: abeam first, clear
+                side = 1.0 if across >= 0.0 else -1.0
+                abeam = n * side * (clear + ROUND_STANDOFF_M) - d * ROUND_BEHIND_FRACTION * clear
+                return obj[:2] + abeam, True
+            return obj[:2] - d * (clear + ROUND_STANDOFF_M), True
         if float(np.hypot(*rel)) > clear + SINGLE_TOUCH_M:
             return behind, False
         line = math.atan2(-rel[1], -rel[0])
