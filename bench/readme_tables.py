@@ -311,11 +311,6 @@ SUMMARIES: tuple[tuple[str, str, Callable[[dict[str, Any]], str]], ...] = (
     ("scripted demonstrators (`bench_demonstrators`)", "demonstrators.json", _demonstrators),
     ("colour sorting, no training (`bench_sorting`)", "sorting.json", _sorting),
     ("learned contact skills, every reward (`bench_learn`)", "learn.json", _learn),
-    (
-        "learned contact skills after the selection fix (`bench_learn --rewards full`)",
-        "learn_selected.json",
-        _learn,
-    ),
     ("Ray cluster against the process pool (`bench_ray`)", "ray.json", _ray),
 )
 
