@@ -24,7 +24,6 @@ Run: ``python bench/bench_sorting.py [--skills DIR] [--task FILE] [--trials 30]`
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import sys
 import tempfile
@@ -38,6 +37,7 @@ from machine import provenance
 from lfdc.dsl.checks import resolve_skill
 from lfdc.dsl.graph import TaskGraph
 from lfdc.dsl.taskfile import load_task
+from lfdc.files import tree_sha256
 from lfdc.runtime.evaluate import SEED_DERIVATION, evaluate
 from lfdc.skills_lib.registry import SkillRegistry
 from lfdc.skills_lib.store import SkillStore, registry_with_store
@@ -51,14 +51,6 @@ TARGET = 0.90  # issue 20; the paper reports 88 % (Table II) and 77 % (its text)
 DEMO_SEED = 67000
 TRIAL_SEED = 67100
 LEARN_SEED = 66000  # the learning demos: 66000 on
-
-
-def store_digest(root: Path) -> str:
-    """One sha256 over every file's path and bytes under ``root``."""
-    digest = hashlib.sha256()
-    for path in sorted(p for p in root.rglob("*") if p.is_file()):
-        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
-    return digest.hexdigest()
 
 
 def learned_transport_store(root: Path, args: argparse.Namespace) -> SkillStore:
@@ -178,13 +170,13 @@ def main(argv: list[str] | None = None) -> int:
     work = Path(tempfile.mkdtemp(prefix="lfdc_sorting_"))
     started = time.perf_counter()
     store = SkillStore(args.skills) if args.skills else learned_transport_store(work, args)
-    before = store_digest(store.root)
+    before = tree_sha256(store.root)
     registry = registry_with_store(store)
     cases = [run_case(f"compiled from colour-sorting demo seed {args.demo_seed}",
                       compile_demo(args.demo_seed, work, registry), registry, args)]  # fmt: skip
     for path in args.task:
         cases.append(run_case(str(path), load_task(path).task, registry, args))
-    after = store_digest(store.root)
+    after = tree_sha256(store.root)
     results = {
         **provenance(),
         "seed_derivation": SEED_DERIVATION,

@@ -7,6 +7,7 @@ file should be, a file where a folder should be, no permission) is one
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from collections.abc import Callable
@@ -26,6 +27,17 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Binary twin of :func:`atomic_write_text`."""
     _atomic_write(path, "wb", lambda fh: fh.write(data))
+
+
+def tree_sha256(root: str | os.PathLike[str], skip_dirs: tuple[str, ...] = ()) -> str:
+    """One sha256 over every file's relative path and bytes under ``root`` (folders named
+    in ``skip_dirs`` aside): whether two trees hold the same files."""
+    base = Path(root)
+    digest = hashlib.sha256()
+    for path in sorted(p for p in base.rglob("*") if p.is_file()):
+        if not set(skip_dirs) & set(path.relative_to(base).parts):
+            digest.update(str(path.relative_to(base)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
 
 
 def cannot_write(path: str | os.PathLike[str], exc: OSError) -> OutputError:

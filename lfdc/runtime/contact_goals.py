@@ -32,12 +32,12 @@ from lfdc.runtime.goals import (
     GoalResolver,
     WorldView,
     approach_path,
+    robot_obstacle,
     try_approach_path,
 )
 from lfdc.runtime.planner import (
     ROBOT_RADIUS_M,
     ContactPlan,
-    Disc,
     Obstacle,
     footprint_for,
     plan_push_contacts,
@@ -162,18 +162,13 @@ class ContactResolver(GoalResolver):
             params: dict[str, Any] = {}
             if self.goal.standoff_m > 0:  # around the object, and off the others' spots
                 others = (
-                    [
-                        Obstacle(
-                            (float(q[0]), float(q[1]), 0.0),
-                            Disc(ROBOT_RADIUS_M),
-                            f"robot {o}'s spot",
-                        )
-                        for o, q in ((o, points[slot_of[o]]) for o in self.robots if o != r)
+                    [  # the others' spots, and robots of other roles where they wait
+                        robot_obstacle(points[slot_of[o]], f"robot {o}'s spot")
+                        for o in self.robots
+                        if o != r
                     ]
-                    + [  # robots of other roles, where they wait now (colour sorting's turns)
-                        Obstacle(
-                            (float(q[0]), float(q[1]), 0.0), Disc(ROBOT_RADIUS_M), f"robot {o}"
-                        )
+                    + [
+                        robot_obstacle(q, f"robot {o}")
                         for o, q in view.robot_poses.items()
                         if o not in self.robots
                         and np.linalg.norm(q[:2] - points[k]) > WAITING_CLEAR_M

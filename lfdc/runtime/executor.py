@@ -216,11 +216,13 @@ class Executor:
         the robots working on an object: their poses, targets, paths and the object's lane
         to its goal (lfdc.runtime.keep_clear)."""
         waiting = np.ones(len(self.robot_index), dtype=bool)
-        points: list[np.ndarray] = []
-        for run in self.runs.values():
-            if not run.active:
-                continue
+        active = [run for run in self.runs.values() if run.active]
+        for run in active:
             waiting[[self.robot_index[r] for r in run.robots]] = False
+        if not waiting.any():  # the common case: every robot is in a segment
+            return np.zeros((len(self.robot_index), 2))
+        points: list[np.ndarray] = []
+        for run in active:
             if run.segment.goal.type not in OBJECT_WORK_GOAL_TYPES or run.resolver is None:
                 continue
             for r in run.robots:
@@ -235,7 +237,7 @@ class Executor:
                 goal_xy = run.resolver.object_goal(view)[0]
                 obj = run.resolver.object_pose(view, run.resolver.goal.object)
                 points.append(lane_points(obj, goal_xy))
-        if not points or not waiting.any():
+        if not points:
             return np.zeros((len(self.robot_index), 2))
         return keep_clear(
             self.robot_hist[-1], waiting, np.vstack(points), view.table_size, self.limits

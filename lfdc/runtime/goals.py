@@ -204,11 +204,7 @@ class RingResolver(GoalResolver):
             k = int(plan.assignment[i])
             slot = plan.slots[k]
             # Other robots' slots are where they will sit: keep the path off them too.
-            others = [
-                Obstacle((float(q[0]), float(q[1]), 0.0), Disc(ROBOT_RADIUS_M), f"robot {o}'s slot")
-                for o, q in slots.items()
-                if o != r
-            ]
+            others = [robot_obstacle(q, f"robot {o}'s slot") for o, q in slots.items() if o != r]
             waypoints = approach_path(
                 view.robot_poses[r], slot, obstacles, others, view.table_size, self.segment.id
             )
@@ -351,6 +347,11 @@ class ClearanceResolver(GoalResolver):
         return min(d) >= self.goal.distance_m - 0.01
 
 
+def robot_obstacle(xy: np.ndarray, name: str) -> Obstacle:
+    """A robot's footprint (its planning disc) at ``xy``, for paths to keep off."""
+    return Obstacle((float(xy[0]), float(xy[1]), 0.0), Disc(ROBOT_RADIUS_M), name)
+
+
 def approach_path(
     start_pose: np.ndarray,
     goal_xy: np.ndarray,
@@ -397,4 +398,6 @@ __all__ = [
     "RingResolver",
     "WorldView",
     "approach_path",
+    "robot_obstacle",
+    "try_approach_path",
 ]

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from lfdc.angles import wrap_angle
 from lfdc.skills_lib.drive import DriveLimits, wheel_speeds
 
 KEEP_CLEAR_M = 0.10  # centre distance: a robot turning on the spot sweeps 2.8 cm, plus room
@@ -65,12 +66,10 @@ def keep_clear(
         away = np.where(at_edge, 0.0, away)
         if float(np.linalg.norm(away)) < 1e-6:
             continue
-        err = math.atan2(away[1], away[0]) - float(poses[i, 2])
-        err = (err + math.pi) % (2 * math.pi) - math.pi
+        err = wrap_angle(math.atan2(away[1], away[0]) - float(poses[i, 2]))
         sign = 1.0
         if abs(err) > math.pi / 2:  # its back is nearer the way out: reverse
-            err = (err + 2 * math.pi) % (2 * math.pi) - math.pi
-            sign = -1.0
+            err, sign = wrap_angle(err + math.pi), -1.0
         v = sign * STEP_SPEED_MPS * math.cos(err) ** 2
         wheels[i] = wheel_speeds(np.array(v), np.array(TURN_GAIN * err), limits)
     return wheels

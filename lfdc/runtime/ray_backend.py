@@ -11,7 +11,6 @@ were rerun. Ctrl-C (or any error) cancels every task not yet done.
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import os
 import socket
@@ -22,6 +21,7 @@ from typing import Any, TypeVar
 
 import lfdc
 from lfdc.errors import ClusterError, LfdcError
+from lfdc.files import tree_sha256
 
 R = TypeVar("R")
 LFDC_PACKAGE = Path(lfdc.__file__).resolve().parent
@@ -84,10 +84,7 @@ def _init(ray: Any, address: str, runtime_env: dict[str, Any] | None) -> None:
 def package_digest(root: Path = LFDC_PACKAGE) -> str:
     """sha256 over every file of the ``lfdc`` package at ``root`` (paths and bytes, caches
     aside): what says two copies run the same code."""
-    digest = hashlib.sha256()
-    for path in sorted(p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts):
-        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
-    return digest.hexdigest()
+    return tree_sha256(root, skip_dirs=("__pycache__",))
 
 
 def _worker_digest() -> str | None:
