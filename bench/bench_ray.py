@@ -2,15 +2,16 @@
 bench/results/ray.json).
 
 One run, one machine: ``--trials`` (300) state-sensing trials of the intruder-attack example
-on the local process pool (2 workers), then on a local Ray cluster of 2 CPUs (``ray start
---head`` on 127.0.0.1, started here unless ``--ray ADDRESS`` names one): a cold run (a new
-driver: connecting, shipping the lfdc package, starting and importing the workers) and a
-warm one, then the pool again. The pool's time is the mean of its two runs; the ratios are
-Ray's wall time over it (target: cold at most 1.3). The trials must be identical (wall times
-aside) wherever they ran. The load average is recorded before and after: the machine is
-shared, and the ratios are what to compare.
+on the local process pool (2 workers) and on a local Ray cluster of 2 CPUs (``ray start
+--head`` on 127.0.0.1, started here unless ``--ray ADDRESS`` names one), in ``--rounds`` (5)
+interleaved rounds: each round runs the pool, then Ray cold (a new driver connection:
+connecting, the lfdc check or shipping, the job's fresh workers starting and importing), then
+Ray warm (the same connection again), then disconnects. The ratios are Ray's median wall time
+over the pool's median (target: cold at most 1.3); every round's times are kept. The trials
+must be identical (wall times aside) wherever they ran. The load average is recorded before
+and after: the machine is shared, and the ratios are what to compare.
 
-Run: ``python bench/bench_ray.py [--trials 300] [--seed 0] [--ray ADDRESS]``
+Run: ``python bench/bench_ray.py [--trials 300] [--rounds 5] [--seed 0] [--ray ADDRESS]``
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import sys
 import time
 from contextlib import nullcontext
@@ -57,6 +59,7 @@ def _timed(run: Any) -> tuple[EvalReport, float]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=300)
+    parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--ray", default=None, help="an existing cluster; default: start one")
     args = parser.parse_args()
@@ -66,31 +69,33 @@ def main() -> int:
     def pool() -> EvalReport:
         return evaluate(task, trials=args.trials, seed=args.seed, sensing="state", workers=WORKERS)
 
-    pool_1, pool_1_s = _timed(pool)
-    print(f"pool: {pool_1_s:.1f} s", flush=True)
+    reports: list[EvalReport] = []
+    times: dict[str, list[float]] = {"pool": [], "connect": [], "cold": [], "warm": []}
     started = nullcontext(None) if args.ray else local_ray_cluster(cpus=WORKERS)
     with started as cluster:
+        import ray  # after the cluster's start: it sets what Ray reads on import
+
         backend = Backend(ray_address=args.ray or cluster.address)  # type: ignore[union-attr]
 
         def on_ray() -> EvalReport:
             return evaluate(task, trials=args.trials, seed=args.seed, sensing="state",
                             backend=backend)  # fmt: skip
 
-        t0 = time.perf_counter()
-        connect_backend(backend)
-        connect_s = time.perf_counter() - t0
-        ray_cold, cold_s = _timed(on_ray)
-        cold_s += connect_s
-        print(f"ray cold: {cold_s:.1f} s", flush=True)
-        ray_warm, warm_s = _timed(on_ray)
-        print(f"ray warm: {warm_s:.1f} s", flush=True)
-        import ray
-
-        ray.shutdown()
-    pool_2, pool_2_s = _timed(pool)
-    print(f"pool again: {pool_2_s:.1f} s", flush=True)
-    pool_s = (pool_1_s + pool_2_s) / 2
-    identical = _key(pool_1) == _key(ray_cold) == _key(ray_warm) == _key(pool_2)
+        for k in range(args.rounds):
+            report, pool_s = _timed(pool)
+            t0 = time.perf_counter()
+            connect_backend(backend)
+            connect_s = time.perf_counter() - t0
+            cold, cold_s = _timed(on_ray)
+            warm, warm_s = _timed(on_ray)
+            ray.shutdown()  # the next round's connection is a new driver: cold again
+            reports += [report, cold, warm]
+            for name, s in zip(times, (pool_s, connect_s, cold_s + connect_s, warm_s), strict=True):
+                times[name].append(round(s, 2))
+            print(f"round {k}: pool {pool_s:.1f} s, ray cold {cold_s + connect_s:.1f} s "
+                  f"(connect {connect_s:.1f}), warm {warm_s:.1f} s", flush=True)  # fmt: skip
+    median = {name: statistics.median(ts) for name, ts in times.items()}
+    identical = all(_key(r) == _key(reports[0]) for r in reports)
     results = {
         **provenance(),
         "load_average_before": [round(x, 2) for x in load_before],
@@ -98,22 +103,28 @@ def main() -> int:
         "task_file": str(TASK.relative_to(ROOT)),
         "sensing": "state",
         "trials": args.trials,
+        "rounds": args.rounds,
         "seed": args.seed,
         "workers": WORKERS,
         "cluster": args.ray or f"local ray start --head, {WORKERS} CPUs, 127.0.0.1",
-        "pool_wall_s": [round(pool_1_s, 2), round(pool_2_s, 2)],
-        "ray_cold_wall_s": round(cold_s, 2),
-        "ray_connect_s": round(connect_s, 2),  # part of the cold run: ray.init, lfdc shipped
-        "ray_warm_wall_s": round(warm_s, 2),
-        "ratio_cold": round(cold_s / pool_s, 3),
-        "ratio_warm": round(warm_s / pool_s, 3),
-        "overhead_per_trial_ms_cold": round(1000 * (cold_s - pool_s) / args.trials, 2),
-        "overhead_per_trial_ms_warm": round(1000 * (warm_s - pool_s) / args.trials, 2),
+        "pool_wall_s": times["pool"],
+        "ray_cold_wall_s": times["cold"],  # each includes its connect
+        "ray_connect_s": times["connect"],  # ray.init and the lfdc check (or shipping)
+        "ray_warm_wall_s": times["warm"],
+        "median_wall_s": {name: round(m, 2) for name, m in median.items()},
+        "ratio_cold": round(median["cold"] / median["pool"], 3),
+        "ratio_warm": round(median["warm"] / median["pool"], 3),
+        "overhead_per_trial_ms_cold": round(
+            1000 * (median["cold"] - median["pool"]) / args.trials, 2
+        ),
+        "overhead_per_trial_ms_warm": round(
+            1000 * (median["warm"] - median["pool"]) / args.trials, 2
+        ),
         "target_ratio": TARGET_RATIO,
-        "target_met_cold": cold_s / pool_s <= TARGET_RATIO,
-        "retried_jobs": [ray_cold.extra["retried_jobs"], ray_warm.extra["retried_jobs"]],
+        "target_met_cold": median["cold"] / median["pool"] <= TARGET_RATIO,
+        "retried_jobs": [r.extra["retried_jobs"] for r in reports if "retried_jobs" in r.extra],
         "identical_trials": identical,
-        "success_rate": pool_1.success_rate,
+        "success_rate": reports[0].success_rate,
     }
     atomic_write_text(OUT, json.dumps(results, indent=2) + "\n")
     print(json.dumps({k: v for k, v in results.items() if k not in ("machine",)}, indent=2))

@@ -285,11 +285,11 @@ def _learn(d: dict[str, Any]) -> str:
 
 
 def _ray(d: dict[str, Any]) -> str:
+    m = d["median_wall_s"]
     return (
-        f"{d['trials']} state-sensing intruder trials: pool "
-        f"{' / '.join(f'{w:.1f}' for w in d['pool_wall_s'])} s, local Ray cluster cold "
-        f"{d['ray_cold_wall_s']:.1f} s ({d['ratio_cold']:.2f}x the pool's mean, connect "
-        f"{d['ray_connect_s']:.1f} s of it), warm {d['ray_warm_wall_s']:.1f} s "
+        f"{d['trials']} state-sensing intruder trials, median of {d['rounds']} interleaved "
+        f"rounds: pool {m['pool']:.1f} s, local Ray cluster cold {m['cold']:.1f} s "
+        f"({d['ratio_cold']:.2f}x, connect {m['connect']:.1f} s of it), warm {m['warm']:.1f} s "
         f"({d['ratio_warm']:.2f}x); target {d['target_ratio']}x; trials identical: "
         f"{d['identical_trials']}"
     )
