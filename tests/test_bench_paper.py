@@ -104,6 +104,17 @@ def test_quick_run_writes_every_part_and_does_not_fall_below_the_committed_resul
     assert (tmp_path / "success_rates.png").stat().st_size > 0
     for video in d["videos"].values():
         assert (tmp_path / video).stat().st_size > 0
+    # --resume: every part comes back from OUT/parts, nothing learns or trains again
+    proc = subprocess.run(
+        [sys.executable, "-m", "lfdc", "bench", "paper", "--quick", "--out", str(tmp_path),
+         "--resume"],
+        capture_output=True, text=True, cwd=ROOT, timeout=900,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    again = json.loads((tmp_path / "results.json").read_text())
+    assert success_rates(again) == success_rates(d)
+    kept = len(list((tmp_path / "parts").glob("*.json")))
+    assert proc.stderr.count(": resumed") == kept > 0
 
 
 def test_baseline_trainings_are_backend_jobs_each_in_its_own_model_folder() -> None:

@@ -8,7 +8,8 @@ fair naive-SAC baseline of ``baseline_fair`` (three training seeds). Contact row
 baseline. Colour sorting runs a one-robot transport skill, learned once from its demos (its
 pushes are one robot's each, the contact rows' two pushers'). A part
 that cannot run keeps its row with ``status: cannot run yet`` and the reason, so the
-tables always have every row.
+tables always have every row. Every part is kept in ``OUT/parts`` as it ends
+(:mod:`lfdc.bench_paper.parts`), and ``resume`` takes those made with the same settings.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -29,6 +31,7 @@ from lfdc.bench_paper.baseline_fair import (
     train_and_eval,
 )
 from lfdc.bench_paper.learning import FULL_LEARN, QUICK_LEARN, LearnBudget, registry_for
+from lfdc.bench_paper.parts import PARTS_DIR, PartStore
 from lfdc.bench_paper.provenance import provenance
 from lfdc.bench_paper.tables import (
     DEMO_ROBOTS,
@@ -73,6 +76,7 @@ class PaperConfig:
     demo_seed: int = 1
     workers: int = 2
     ray_address: str | None = None  # None: the local pool; "auto" or host:port: Ray
+    resume: bool = False  # take finished parts from out/parts made with these settings
 
     @property
     def budget(self) -> FairBudget:
@@ -92,6 +96,24 @@ class PaperConfig:
     def backend(self, start_method: StartMethod | None = None) -> Backend:
         """Where the rows' trials and trainings run."""
         return Backend(self.ray_address, self.workers, start_method=start_method)
+
+    def settings(self) -> dict[str, Any]:
+        """What every part's result depends on (where it ran aside): a kept part with other
+        settings is run again."""
+        return {
+            "trials": self.trials,
+            "quick": self.quick,
+            "sensing": self.sensing,
+            "seed": self.seed,
+            "demo_seed": self.demo_seed,
+            "baseline_budget": self.budget.to_json(),
+            "baseline_seeds": list(self.baseline_seeds),
+            "learn": {**self.learn.to_json(), "seed": LEARN_SEED},
+        }
+
+    def parts(self, made: dict[str, Any]) -> PartStore:
+        """The run's finished parts; new ones are tagged with ``made``."""
+        return PartStore(self.out / PARTS_DIR, self.settings(), made, self.resume)
 
 
 def _cannot(reason: str) -> dict[str, Any]:
@@ -149,7 +171,12 @@ def _evaluator(
 
 
 def _contact_parts(
-    row: TableRow, task_file: Path, seed: int, cfg: PaperConfig, log: Callable[[str], None]
+    row: TableRow,
+    task_file: Path,
+    seed: int,
+    cfg: PaperConfig,
+    parts_kept: PartStore,
+    log: Callable[[str], None],
 ) -> dict[str, dict[str, Any]]:
     """The row's skill learned with each reward of REWARD_OF_PART, each then evaluated; the
     baseline (naive reward) with every training seed of the behaviour rows' baseline."""
@@ -160,8 +187,10 @@ def _contact_parts(
     parts = {}
     for part, reward in REWARD_OF_PART.items():
         seeds = cfg.baseline_seeds if part == "baseline" else (LEARN_SEED,)
+        skills = cfg.out / "skills"
+        learn = partial(learn_part, task_file, reward, demos, skills, cfg.learn)
         runs = [
-            learn_part(task_file, reward, demos, cfg.out / "skills", cfg.learn, s, evaluate_task)
+            parts_kept.run(f"{row.key}-{part}-seed{s}", partial(learn, s, evaluate_task), log)
             for s in seeds
         ]
         failed = [r for r in runs if r.get("status") != "ran"]
@@ -209,23 +238,44 @@ def _sorting(
     return {**part, **made}
 
 
-def _baselines(rows: list[tuple[TableRow, int]], cfg: PaperConfig) -> dict[str, dict]:
-    """Every behaviour row's baseline, three seeds each, two trainings at once (one a core)."""
+def _baselines(
+    rows: list[tuple[TableRow, int]],
+    cfg: PaperConfig,
+    parts_kept: PartStore,
+    log: Callable[[str], None],
+) -> dict[str, dict]:
+    """Every behaviour row's baseline, three seeds each, two trainings at once (one a core);
+    each training is kept as it ends."""
     jobs = [(row, seed, s) for row, seed in rows for s in TRAIN_SEEDS]
+    names = [f"{row.key}-baseline-seed{s}" for row, _, s in jobs]
+    runs: dict[int, dict[str, Any]] = {}
+    for i, name in enumerate(names):
+        kept = parts_kept.get(name)
+        if kept is not None:
+            log(f"{name}: resumed")
+            runs[i] = kept
+    todo = [i for i in range(len(jobs)) if i not in runs]
+
+    def keep(k: int, result: dict[str, Any]) -> None:
+        runs[todo[k]] = parts_kept.put(names[todo[k]], result)
+        log(f"{names[todo[k]]}: {result['success_rate']:.0%}")
+
     # spawn: fresh interpreters, so torch's thread pools are not inherited mid-state. The
     # models are not kept (each lives in a temporary folder where it trained): the results
     # hold what they did, and the repo stays lean.
-    runs = run_jobs(
-        train_and_eval,
-        [
-            (row.family, row.robots or DEMO_ROBOTS, s, seed, cfg.trials, cfg.budget)
-            for row, seed, s in jobs
-        ],
-        backend=cfg.backend(start_method="spawn"),
-    ).results
+    if todo:
+        run_jobs(
+            train_and_eval,
+            [
+                (row.family, row.robots or DEMO_ROBOTS, s, seed, cfg.trials, cfg.budget)
+                for row, seed, s in (jobs[i] for i in todo)
+            ],
+            backend=cfg.backend(start_method="spawn"),
+            on_result=keep,
+        )
     out: dict[str, dict] = {}
     for row, _seed in rows:
-        mine = [r for (j_row, _, _), r in zip(jobs, runs, strict=True) if j_row is row]
+        mine = [runs[i] for i, (j_row, _, _) in enumerate(jobs) if j_row is row]
         out[row.key] = summarise(mine)
     return out
 
@@ -236,6 +286,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
 
     t0 = time.perf_counter()
     made = provenance()  # before any work: the commit and tree the run starts from
+    parts_kept = cfg.parts({"commit": made["commit"], "machine": made["machine"]})
     seeds = {row.key: cfg.seed + ROW_SEED_STRIDE * k for k, row in enumerate(TABLE_I)}
     rows: list[dict[str, Any]] = []
     table_ii: dict[str, dict[str, Any]] = {}
@@ -252,7 +303,11 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
                 "paper": {"method": row.paper_method, "baseline": row.paper_baseline},
             }
             if row.needs == "transport_skill":
-                entry["method"] = _sorting(row, seeds[row.key], cfg, Path(tmp), log)
+                entry["method"] = parts_kept.run(
+                    f"{row.key}-method",
+                    partial(_sorting, row, seeds[row.key], cfg, Path(tmp), log),
+                    log,
+                )
                 entry["baseline"] = _cannot(BASELINE_SORTING_MISSING)
                 rows.append(entry)
                 continue
@@ -262,7 +317,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
             task_file, entry["demo_video"] = compiled[row.family]
             entry["task_file"] = str(task_file.relative_to(cfg.out))
             if row.needs == "learn":
-                parts = _contact_parts(row, task_file, seeds[row.key], cfg, log)
+                parts = _contact_parts(row, task_file, seeds[row.key], cfg, parts_kept, log)
                 entry["method"], entry["baseline"] = parts["method"], parts["baseline"]
                 paper = TABLE_II[row.family]
                 table_ii[row.family] = {
@@ -270,11 +325,15 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
                     for name, p in paper.items()
                 }
             else:
-                entry["method"] = _evaluator(row, seeds[row.key], cfg)(task_file)
+                entry["method"] = parts_kept.run(
+                    f"{row.key}-method",
+                    partial(_evaluator(row, seeds[row.key], cfg), task_file),
+                    log,
+                )
             log(f"{row.label}: method {_rate(entry['method'])}")
             rows.append(entry)
     behaviour = [(r, seeds[r.key]) for r in TABLE_I if r.needs is None]
-    for key, result in _baselines(behaviour, cfg).items():
+    for key, result in _baselines(behaviour, cfg, parts_kept, log).items():
         entry = next(e for e in rows if e["key"] == key)
         entry["baseline"] = result
         log(f"{entry['label']}: baseline {result['success_rate']:.0%} (3 seeds)")
@@ -301,6 +360,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
             "demo_robots": DEMO_ROBOTS,
             "workers": cfg.workers,
             "backend": cfg.backend().kind,
+            "resume": cfg.resume,
             "seed_derivation": f"row k evaluates scenes (seed + {ROW_SEED_STRIDE} k) + i, "
             "method and baseline alike",
             "baseline_budget": cfg.budget.to_json(),

@@ -43,6 +43,12 @@ def paper(
         typer.Option("--compare", help="fail if a rate is > 10 points below this results.json"),
     ] = None,
     ray: Annotated[str | None, ray_option()] = None,
+    resume: Annotated[
+        bool,
+        typer.Option(
+            "--resume", help="take finished parts from OUT/parts made with the same settings"
+        ),
+    ] = False,
 ) -> None:
     """Table I and II: demos, compile, learn where needed, method and fair baseline."""
     from lfdc.bench_paper.compare import regressions
@@ -67,7 +73,7 @@ def paper(
     connect_backend(backend)
     cfg = PaperConfig(
         out=out, trials=trials, quick=quick, sensing=sensing, seed=seed, workers=workers,
-        ray_address=backend.ray_address,
+        ray_address=backend.ray_address, resume=resume,
     )  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     results = run_paper(cfg, log=lambda line: typer.echo(line, err=True))
