@@ -67,3 +67,22 @@ def test_kept_baseline_trainings_are_not_trained_again(
     assert [s["trials"] for s in again["seeds"]] == [s["trials"] for s in first["seeds"]]
     doc = json.loads((tmp_path / "parts" / kept[0]).read_text())
     assert doc["settings"] == cfg.settings() and doc["made"]["commit"] == "abc"
+
+
+def test_ctrl_c_while_learning_stops_the_run_not_just_the_part(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from lfdc.bench_paper import learning
+    from lfdc.skills_lib.learned import learn_task
+    from lfdc.skills_lib.learned.learn import LearningInterrupted
+
+    def interrupted(*args: object, **kwargs: object) -> None:
+        raise LearningInterrupted("interrupted after 10 env steps; the checkpoint is in x")
+
+    monkeypatch.setattr(learn_task, "learn_task", interrupted)
+    task = tmp_path / "transport.yaml"
+    task.write_text("name: t\n")
+    with pytest.raises(LearningInterrupted, match="--resume keeps the parts already finished"):
+        learning.learn_part(
+            task, "full", tmp_path, tmp_path / "skills", learning.QUICK_LEARN, 0, lambda *a: {}
+        )

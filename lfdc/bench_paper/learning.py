@@ -96,7 +96,7 @@ def learn_part(
     """Learn ``task_file``'s skills with ``reward`` (into a copy of the file beside it, whose
     reference is updated), then evaluate that copy; a ``cannot run`` part on a user error."""
     from lfdc.errors import LfdcError
-    from lfdc.skills_lib.learned.learn import CURVE_FILE
+    from lfdc.skills_lib.learned.learn import CURVE_FILE, LearningInterrupted
     from lfdc.skills_lib.learned.learn_task import learn_task
     from lfdc.skills_lib.store import SkillStore
 
@@ -113,6 +113,10 @@ def learn_part(
             seed=seed,
             overrides=budget.overrides,
         )
+    except LearningInterrupted as exc:  # Ctrl-C stops the run, not just this part
+        raise LearningInterrupted(
+            f"{exc}; lfdc bench paper --resume keeps the parts already finished"
+        ) from None
     except LfdcError as exc:
         return {"status": "cannot run yet", "reason": f"lfdc learn: {exc}", "success_rate": None}
     learned = [{"skill": r.ref, "reward": reward, **r.result.metrics()} for r in records]

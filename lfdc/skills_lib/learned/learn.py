@@ -53,6 +53,10 @@ SUCCESS_WINDOW = 20  # the progress bar's success rate: over the last this many 
 Progress = Callable[[int, float, float | None], None]  # env steps, minutes, success rate
 
 
+class LearningInterrupted(LfdcError):
+    """Ctrl-C while learning: the checkpoint is saved, and the same command resumes it."""
+
+
 @dataclass
 class LearnResult:
     """What a run produced: the model, its scores and where they came from."""
@@ -310,7 +314,7 @@ def train(
                 )
             except KeyboardInterrupt:
                 save_checkpoint(run_dir, model, budget.state(model.num_timesteps))
-                raise LfdcError(
+                raise LearningInterrupted(
                     f"interrupted after {model.num_timesteps} env steps; the checkpoint is in "
                     f"{run_dir}: run the same command again to resume"
                 ) from None
@@ -365,4 +369,4 @@ def _finish(
     )
 
 
-__all__ = ["CURVE_FILE", "LearnResult", "judging_env", "make_env", "train"]
+__all__ = ["CURVE_FILE", "LearnResult", "LearningInterrupted", "judging_env", "make_env", "train"]
