@@ -47,14 +47,15 @@ def fill_polygon(img: np.ndarray, pts_px: np.ndarray, colour: tuple[float, ...])
 
 def _inset(pts: np.ndarray, d: float) -> np.ndarray:
     """A convex polygon with every edge moved ``d`` inwards (either winding)."""
-    edges = np.roll(pts, -1, axis=0) - pts
+    k = len(pts)
+    nxt = np.arange(1, k + 1) % k  # np.roll by -1 and +1, without its per-call overhead
+    prv = np.arange(-1, k - 1) % k
+    edges = pts[nxt] - pts
     lengths = np.maximum(np.hypot(edges[:, 0], edges[:, 1]), 1e-12)
-    twice_area = float(
-        np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1])
-    )
+    twice_area = float(np.sum(pts[:, 0] * pts[nxt, 1] - pts[nxt, 0] * pts[:, 1]))
     outward = np.stack([edges[:, 1], -edges[:, 0]], axis=1) / lengths[:, None]
     if twice_area < 0:
         outward = -outward
-    before = np.roll(outward, 1, axis=0)  # the edge ending at each vertex
+    before = outward[prv]  # the edge ending at each vertex
     dots = np.sum(before * outward, axis=1, keepdims=True)
     return pts - d * (before + outward) / np.maximum(1.0 + dots, 1e-6)
