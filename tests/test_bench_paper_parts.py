@@ -32,6 +32,8 @@ def test_a_kept_part_is_taken_back_only_with_resume_and_the_same_settings(
     assert first == {"status": "ran", "success_rate": 0.9}
     assert again["success_rate"] == 0.9 and again["resumed_from"]["part"] == "intruder_3-method"
     assert again["resumed_from"]["load_average"]  # when and under what load it was made
+    assert store.summary()["count"] == 1 and store.summary()["commits"] == {"abc": 1}
+    assert store.summary()["resumed"] == 1  # the second call's
     other = PartStore(tmp_path, {**settings, "trials": 4}, MADE, resume=True)
     assert other.get("intruder_3-method") is None
     assert PartStore(tmp_path, settings, MADE, resume=False).get("intruder_3-method") is None
@@ -42,7 +44,7 @@ def test_a_part_that_cannot_run_is_not_kept_and_a_torn_file_is_not_taken(
 ) -> None:
     store = PartStore(tmp_path, {}, MADE, resume=True)
     store.run("sorting-method", lambda: {"status": "cannot run yet", "reason": "x"}, print)
-    assert not store.path("sorting-method").exists()
+    assert not store.path("sorting-method").exists() and store.summary()["count"] == 0
     store.path("transport-method-seed0").write_text('{"format": "lfdc-bench-paper-part/1", ')
     assert store.get("transport-method-seed0") is None
     assert list(tmp_path.glob("*.json")) == [store.path("transport-method-seed0")]

@@ -372,5 +372,6 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
         "table_i": rows,
         "table_ii": table_ii,
         "videos": videos,
-        "wall_s": round(time.perf_counter() - t0, 1),
+        "parts": parts_kept.summary(),
+        "wall_s": round(time.perf_counter() - t0, 1),  # this run's: resumed parts took theirs
     }

@@ -14,7 +14,7 @@ import json
 import os
 import re
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +35,7 @@ class PartStore:
     settings: dict[str, Any]  # what a part's result depends on: trials, seeds, budgets
     made: dict[str, Any]  # the commit and machine a new part is made at
     resume: bool = False
+    used: dict[str, dict[str, Any]] = field(default_factory=dict)  # part -> where it was made
 
     def path(self, name: str) -> Path:
         return self.folder / f"{_UNSAFE.sub('_', name)}.json"
@@ -49,6 +50,7 @@ class PartStore:
             return None
         if doc.get("format") != PART_FORMAT or doc.get("settings") != self.settings:
             return None
+        self.used[name] = {**doc["made"], "resumed": True}
         return {**doc["result"], "resumed_from": {"part": name, **doc["made"]}}
 
     def put(self, name: str, result: dict[str, Any]) -> dict[str, Any]:
@@ -67,7 +69,18 @@ class PartStore:
         }
         self.folder.mkdir(parents=True, exist_ok=True)
         atomic_write_text(self.path(name), json.dumps(doc, indent=1) + "\n")
+        self.used[name] = {**made, "resumed": False}
         return result
+
+    def summary(self) -> dict[str, Any]:
+        """Which commit made how many of the parts this run used, and each part's origin."""
+        commits: dict[str, int] = {}
+        for made in self.used.values():
+            commits[made.get("commit", "unknown")] = (
+                commits.get(made.get("commit", "unknown"), 0) + 1
+            )
+        resumed = sum(made["resumed"] for made in self.used.values())
+        return {"count": len(self.used), "resumed": resumed, "commits": commits, "parts": self.used}
 
     def run(
         self, name: str, compute: Callable[[], dict[str, Any]], log: Callable[[str], None]

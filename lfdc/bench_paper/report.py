@@ -80,7 +80,15 @@ def markdown(results: dict[str, Any]) -> str:
             f"- {label}, {c['skill']} ({c['reward']} reward): [{c['curve_csv']}]({c['curve_csv']})"
             for label, c in curves
         ]
-    lines += ["", f"Total wall time {results['wall_s']:.0f} s.", ""]
+    lines += ["", f"Wall time of this run {results['wall_s']:.0f} s."]
+    parts = results.get("parts")
+    if parts and parts["resumed"]:
+        made = ", ".join(f"`{c[:10]}` ({n})" for c, n in parts["commits"].items())
+        lines.append(
+            f"{parts['resumed']} of its {parts['count']} parts were resumed from earlier runs "
+            f"(`--resume`); parts made at: {made}."
+        )
+    lines.append("")
     return "\n".join(lines)
 
 
