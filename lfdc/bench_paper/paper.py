@@ -71,7 +71,7 @@ class PaperConfig:
     out: Path
     trials: int = FULL_TRIALS
     quick: bool = False
-    sensing: Sensing = "state"
+    sensing: Sensing = "camera"  # as lfdc eval: what the paper's robots had
     seed: int = 1000
     demo_seed: int = 1
     workers: int = 2
@@ -185,9 +185,9 @@ def _contact_parts(
     demos = record_extra_demos(row.family, cfg.learn.demos, cfg.out / "demos" / row.family)
     evaluate_task = _evaluator(row, seed, cfg)
     parts = {}
+    skills = cfg.out / "skills"
     for part, reward in REWARD_OF_PART.items():
         seeds = cfg.baseline_seeds if part == "baseline" else (LEARN_SEED,)
-        skills = cfg.out / "skills"
         learn = partial(learn_part, task_file, reward, demos, skills, cfg.learn)
         runs = [
             parts_kept.run(f"{row.key}-{part}-seed{s}", partial(learn, s, evaluate_task), log)
@@ -250,9 +250,7 @@ def _baselines(
     names = [f"{row.key}-baseline-seed{s}" for row, _, s in jobs]
     runs: dict[int, dict[str, Any]] = {}
     for i, name in enumerate(names):
-        kept = parts_kept.get(name)
-        if kept is not None:
-            log(f"{name}: resumed")
+        if (kept := parts_kept.take(name, log)) is not None:
             runs[i] = kept
     todo = [i for i in range(len(jobs)) if i not in runs]
 

@@ -53,6 +53,13 @@ class PartStore:
         self.used[name] = {**doc["made"], "resumed": True}
         return {**doc["result"], "resumed_from": {"part": name, **doc["made"]}}
 
+    def take(self, name: str, log: Callable[[str], None]) -> dict[str, Any] | None:
+        """:meth:`get`, saying so in ``log`` when the part is resumed."""
+        kept = self.get(name)
+        if kept is not None:
+            log(f"{name}: resumed (made at {kept['resumed_from'].get('commit', '?')})")
+        return kept
+
     def put(self, name: str, result: dict[str, Any]) -> dict[str, Any]:
         """Keep ``result`` as part ``name`` (written whole or not at all) and return it."""
         made = {
@@ -87,9 +94,8 @@ class PartStore:
     ) -> dict[str, Any]:
         """Part ``name``: resumed when kept, else computed and kept (a part that cannot run
         is not kept: it costs nothing to try again)."""
-        kept = self.get(name)
+        kept = self.take(name, log)
         if kept is not None:
-            log(f"{name}: resumed (made at {kept['resumed_from'].get('commit', '?')})")
             return kept
         result = compute()
         return result if result.get("status") == CANNOT_RUN else self.put(name, result)

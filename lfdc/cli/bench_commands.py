@@ -32,7 +32,7 @@ def paper(
     ] = False,
     sensing: Annotated[
         Literal["camera", "state"], typer.Option("--sensing", help="what the method perceives")
-    ] = "state",
+    ] = "camera",
     out: Annotated[Path, typer.Option("--out", help="folder for results.json, report.md")] = (
         DEFAULT_PAPER_OUT
     ),
