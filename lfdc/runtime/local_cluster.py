@@ -7,6 +7,7 @@ Users start theirs with ``ray start`` (README); this is what lets the suite do t
 
 from __future__ import annotations
 
+import contextlib
 import os
 import secrets
 import shutil
@@ -71,12 +72,16 @@ def local_ray_cluster(cpus: int = 2) -> Iterator[LocalCluster]:
             time.sleep(0.2)
         yield LocalCluster(f"127.0.0.1:{port}", head.pid)
     finally:
-        os.killpg(head.pid, signal.SIGTERM)  # `ray start --block` stops what it started
+        # `ray start --block` stops what it started, in its order, in about 2 s; a SIGTERM to
+        # its whole group at once left it waiting for STOP_TIMEOUT_S every time.
+        head.terminate()
         try:
             head.wait(timeout=STOP_TIMEOUT_S)
         except subprocess.TimeoutExpired:
-            os.killpg(head.pid, signal.SIGKILL)
+            head.kill()
             head.wait()
+        with contextlib.suppress(ProcessLookupError):  # whatever it left behind
+            os.killpg(head.pid, signal.SIGKILL)
         shutil.rmtree(temp, ignore_errors=True)
 
 
