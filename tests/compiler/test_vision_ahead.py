@@ -13,6 +13,7 @@ import pytest
 from lfdc.compiler.vision import ahead
 from lfdc.compiler.vision.objects import ObjectDetection
 from lfdc.compiler.vision.video import VideoReader
+from lfdc.errors import VideoError
 from lfdc.sim.scripted import write_video
 
 
@@ -115,3 +116,14 @@ def test_stopping_early_ends_the_worker(video: Path) -> None:
         assert set(mp.active_children()) - before  # the worker runs
         stream.close()
     assert not set(mp.active_children()) - before
+
+
+def test_a_truncated_video_is_the_readers_own_error_in_the_parent(tmp_path: Path) -> None:
+    # The worker decodes: the reader's check (fewer frames than announced) is raised there
+    # and must reach the caller as the VideoError it is, naming the file.
+    frames = (np.full((48, 64, 3), 4 * k, np.uint8) for k in range(60))
+    full = write_video(tmp_path / "full.avi", frames, 30.0, fourcc="MJPG")
+    cut = tmp_path / "cut.avi"
+    cut.write_bytes(full.read_bytes()[: full.stat().st_size // 2])
+    with VideoReader(cut) as reader, pytest.raises(VideoError, match=r"cut\.avi: truncated"):
+        list(ahead._in_process(reader, _detect))
