@@ -33,10 +33,12 @@ def tree_sha256(root: str | os.PathLike[str], skip_dirs: tuple[str, ...] = ()) -
     """One sha256 over every file's relative path and bytes under ``root`` (folders named
     in ``skip_dirs`` aside): whether two trees hold the same files."""
     base = Path(root)
+    skip = set(skip_dirs)
     digest = hashlib.sha256()
     for path in sorted(p for p in base.rglob("*") if p.is_file()):
-        if not set(skip_dirs) & set(path.relative_to(base).parts):
-            digest.update(str(path.relative_to(base)).encode() + b"\0" + path.read_bytes())
+        rel = path.relative_to(base)
+        if not skip.intersection(rel.parts):
+            digest.update(str(rel).encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
 
 

@@ -95,6 +95,7 @@ def learn_part(
 ) -> dict[str, Any]:
     """Learn ``task_file``'s skills with ``reward`` (into a copy of the file beside it, whose
     reference is updated), then evaluate that copy; a ``cannot run`` part on a user error."""
+    from lfdc.bench_paper.parts import CANNOT_RUN
     from lfdc.errors import LfdcError
     from lfdc.skills_lib.learned.learn import CURVE_FILE, LearningInterrupted
     from lfdc.skills_lib.learned.learn_task import learn_task
@@ -118,7 +119,7 @@ def learn_part(
             f"{exc}; lfdc bench paper --resume keeps the parts already finished"
         ) from None
     except LfdcError as exc:
-        return {"status": "cannot run yet", "reason": f"lfdc learn: {exc}", "success_rate": None}
+        return {"status": CANNOT_RUN, "reason": f"lfdc learn: {exc}", "success_rate": None}
     learned = [{"skill": r.ref, "reward": reward, **r.result.metrics()} for r in records]
     wall_s = round(time.perf_counter() - t0, 1)
     curves = skills_dir.parent / "curves"

@@ -31,7 +31,7 @@ from lfdc.bench_paper.baseline_fair import (
     train_and_eval,
 )
 from lfdc.bench_paper.learning import FULL_LEARN, QUICK_LEARN, LearnBudget, registry_for
-from lfdc.bench_paper.parts import PARTS_DIR, PartStore
+from lfdc.bench_paper.parts import CANNOT_RUN, PARTS_DIR, PartStore
 from lfdc.bench_paper.provenance import provenance
 from lfdc.bench_paper.tables import (
     DEMO_ROBOTS,
@@ -117,7 +117,7 @@ class PaperConfig:
 
 
 def _cannot(reason: str) -> dict[str, Any]:
-    return {"status": "cannot run yet", "reason": reason, "success_rate": None}
+    return {"status": CANNOT_RUN, "reason": reason, "success_rate": None}
 
 
 def _compile_demo(

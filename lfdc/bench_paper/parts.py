@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import re
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -81,13 +82,14 @@ class PartStore:
 
     def summary(self) -> dict[str, Any]:
         """Which commit made how many of the parts this run used, and each part's origin."""
-        commits: dict[str, int] = {}
-        for made in self.used.values():
-            commits[made.get("commit", "unknown")] = (
-                commits.get(made.get("commit", "unknown"), 0) + 1
-            )
+        commits = Counter(made.get("commit", "unknown") for made in self.used.values())
         resumed = sum(made["resumed"] for made in self.used.values())
-        return {"count": len(self.used), "resumed": resumed, "commits": commits, "parts": self.used}
+        return {
+            "count": len(self.used),
+            "resumed": resumed,
+            "commits": dict(commits),
+            "parts": self.used,
+        }
 
     def run(
         self, name: str, compute: Callable[[], dict[str, Any]], log: Callable[[str], None]
@@ -101,4 +103,4 @@ class PartStore:
         return result if result.get("status") == CANNOT_RUN else self.put(name, result)
 
 
-__all__ = ["PARTS_DIR", "PartStore"]
+__all__ = ["CANNOT_RUN", "PARTS_DIR", "PartStore"]
