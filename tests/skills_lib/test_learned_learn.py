@@ -3,6 +3,7 @@ are refused by name."""
 
 from __future__ import annotations
 
+import faulthandler
 import shutil
 from dataclasses import replace
 from pathlib import Path
@@ -103,6 +104,36 @@ def test_an_interrupted_run_resumes_from_its_checkpoint(
     # The validation-best policy (the start counts) is the one the run hands back.
     assert (run / "best.json").exists() and result.selected_at_steps is not None
     assert result.metrics()["selected_at_env_steps"] == result.selected_at_steps
+
+
+def test_ctrl_c_between_two_env_processes_replies_stops_the_run(
+    spec: ContactSpec, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Ctrl-C lands while the step results are read, after the first env's and before the
+    # second's: SB3's own close would wait forever for the one already read.
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    calls = 0
+    step_wait = SubprocVecEnv.step_wait
+
+    def interrupted_step_wait(self: SubprocVecEnv):
+        nonlocal calls
+        calls += 1
+        if calls < 120:
+            return step_wait(self)
+        self.remotes[0].recv()
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(SubprocVecEnv, "step_wait", interrupted_step_wait)
+    config = replace(TINY, vec="subproc", n_envs=2, max_steps=1000, budget_s=600.0)
+    faulthandler.dump_traceback_later(120, exit=True)  # a hang fails the run, not waits
+    try:
+        with pytest.raises(LfdcError, match=r"interrupted after .* run the same command again"):
+            train(spec, config, tmp_path / "run")
+    finally:
+        faulthandler.cancel_dump_traceback_later()
+    assert calls == 120
+    assert (tmp_path / "run" / CHECKPOINT_DIR / MODEL_FILE).exists()
 
 
 @pytest.mark.parametrize("damage", ["truncate", "edit"])

@@ -143,6 +143,28 @@ def _vec_env(
     )
 
 
+def _close_interrupted(env: VecEnv) -> None:
+    """Close ``env`` after a Ctrl-C: its step processes are stopped, not asked to close.
+
+    SB3's ``SubprocVecEnv.close`` first reads every pending step result when a step was
+    under way, but one interrupted between two reads has taken some of them already, and
+    it then waits forever for a result that will never come (its processes wait for
+    their next command).
+    """
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    if not isinstance(env, SubprocVecEnv) or env.closed:
+        env.close()
+        return
+    for process in env.processes:
+        process.terminate()
+    for process in env.processes:
+        process.join()
+    for remote in env.remotes:
+        remote.close()
+    env.closed = True
+
+
 def _new_model(env: VecEnv, config: LearnConfig) -> SAC:
     from lfdc.skills_lib.learned.buffer import DemoMixReplayBuffer
     from lfdc.skills_lib.learned.policy import MultiRobotSACPolicy
@@ -295,6 +317,7 @@ def train(
     screened, select_seeds = _selection_scenes(spec, config)
     pool = screened.train_hard if screened is not None else ()
     env = _vec_env(spec, config, scorer_dir, pool)
+    interrupted = False
     try:
         state = None
         if has_checkpoint(run_dir):
@@ -313,6 +336,7 @@ def train(
                     reset_num_timesteps=state is None,
                 )
             except KeyboardInterrupt:
+                interrupted = True
                 save_checkpoint(run_dir, model, budget.state(model.num_timesteps))
                 raise LearningInterrupted(
                     f"interrupted after {model.num_timesteps} env steps; the checkpoint is in "
@@ -322,7 +346,10 @@ def train(
         best.offer(model, model.num_timesteps)
         best.restore(model)
     finally:
-        env.close()
+        if interrupted:
+            _close_interrupted(env)
+        else:
+            env.close()
     result = _finish(model, spec, config, budget, run_dir, sources, demo, state)
     result.selected_at_steps = best.env_steps
     result.screened = screened
