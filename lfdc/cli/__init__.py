@@ -8,6 +8,8 @@ as one clear message with a non-zero exit; anything else is a bug and keeps its 
 
 from __future__ import annotations
 
+import atexit
+import gc
 import os
 import sys
 
@@ -46,6 +48,10 @@ def main() -> None:
     # OpenCV and its FFmpeg would print their own warnings about a bad file; lfdc says it once.
     os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
     os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+    # The interpreter's collections at exit walk every object the imports made, a fifth of
+    # a second per command; frozen ones are skipped. Registered first, so it runs last:
+    # after every other exit hook, and after every file has been written and closed.
+    atexit.register(gc.freeze)
     try:
         app()  # click handles usage errors and exit codes (SystemExit)
     except LfdcError as exc:
