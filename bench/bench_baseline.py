@@ -17,7 +17,6 @@ Run: ``python bench/bench_baseline.py [--steps 40000] [--trials 30] [--workers 2
 from __future__ import annotations
 
 import argparse
-import json
 import multiprocessing
 import sys
 import tempfile
@@ -28,9 +27,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from machine import machine_info, utc_now
-
-from lfdc.files import atomic_write_text
+from machine import write_results
 
 OUT = Path(__file__).parent / "results" / "baseline.json"
 # (family, robots, the paper's baseline success rate, Table I)
@@ -206,8 +203,6 @@ def main(argv: list[str] | None = None) -> int:
         return f"{r['family']}_{r['robots']}{gap}"
 
     result = {
-        "machine": machine_info(),
-        "date_utc": utc_now(),
         "method": "naive SAC (SB3), hand-made rewards, centralised control of all robots",
         "steps_per_case": args.steps,
         "workers": args.workers,
@@ -217,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
         "variant_cases": [{k: v for k, v in r.items() if k != "trials"} for r in variant_rows],
         "trials": {name(r): r["trials"] for r in rows},
     }
-    atomic_write_text(args.out, json.dumps(result, indent=2) + "\n")
+    write_results(args.out, result)
     print(f"wrote {args.out} ({result['total_wall_s']:.0f} s)")
     return 0
 

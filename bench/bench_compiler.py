@@ -32,13 +32,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from machine import write_results
 
 from lfdc.compiler.compile import CompileResult, compile_tracks, compile_video
 from lfdc.compiler.keypoints import DemoKeypoint, find_keypoints
@@ -46,7 +46,6 @@ from lfdc.compiler.labelled import frame_labels, perfect_tracks, tracks_for
 from lfdc.compiler.signals import compute_signals, debounce
 from lfdc.dsl.header import CompileSettings
 from lfdc.errors import LfdcError
-from lfdc.files import atomic_write_text
 from lfdc.sim.demonstrators.record import record_demo
 from lfdc.sim.families import FAMILIES
 from lfdc.sim.groundtruth import DemoGroundTruth, truth_path_for
@@ -398,7 +397,6 @@ def main() -> None:
         score_videos(args.videos, args.classifier)
         return
     results: dict[str, object] = {
-        "machine": platform.platform(),
         "tolerance_frames": TOLERANCE_FRAMES,
         "first_seed": args.first_seed,
     }
@@ -414,8 +412,7 @@ def main() -> None:
                 f"{name}: contact keypoint F1 {r['keypoint_f1']} (all types {r['keypoint_f1_all_types']}), "
                 f"segment labels {r['segment_label_accuracy']}, frames {r['frame_label_accuracy']}"
             )
-    args.results.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(args.results, json.dumps(results, indent=2) + "\n")
+    write_results(args.results, results)
     print(f"wrote {args.results}")
 
 

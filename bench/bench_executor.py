@@ -19,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from machine import machine_info, utc_now
+from machine import write_results
 
 from lfdc.dsl.taskfile import load_task
 from lfdc.runtime.executor import Executor
@@ -68,8 +68,6 @@ def bench_case(family: str, robots: int, seeds: range) -> dict[str, object]:
 
 def main() -> None:
     results = {
-        "machine": machine_info(),
-        "date_utc": utc_now(),
         "control_period_s": 4 / 60,
         "cases": [
             bench_case("intruder_attack", 3, range(3)),
@@ -78,8 +76,7 @@ def main() -> None:
             bench_case("leader_follower", 4, range(3)),
         ],
     }
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(results, indent=2) + "\n")
+    write_results(OUT, results)
     print(json.dumps(results, indent=2))
 
 

@@ -23,7 +23,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bench.machine import machine_info, utc_now  # noqa: E402
+from bench.machine import write_results  # noqa: E402
 from tests.fuzz import other_cases, skill_cases, task_cases  # noqa: E402
 from tests.fuzz.judge import CASE_LIMIT_S, Case, Outcome, run_case  # noqa: E402
 
@@ -142,8 +142,6 @@ def summarise(outcomes: list[Outcome], inputs: int, wall_s: float, scale: float)
     seconds = sorted(o.seconds for o in outcomes)
     return {
         "benchmark": "fuzz",
-        "measured_at": utc_now(),
-        "machine": machine_info(),
         "scale": scale,
         "generated_inputs": inputs,
         "command_runs": len(outcomes),
@@ -178,7 +176,7 @@ def main() -> int:
         outcomes, inputs = generate_and_run(Path(tmp), random.Random(args.seed), args.scale)
     report = summarise(outcomes, inputs, time.perf_counter() - start, args.scale)
     report["seed"] = args.seed
-    args.out.write_text(json.dumps(report, indent=2) + "\n")
+    write_results(args.out, report)
     print(json.dumps({k: report[k] for k in ("generated_inputs", "command_runs", "wall_s",
                                              "counts", "targets_met")}, indent=2))  # fmt: skip
     return 0 if report["targets_met"] else 1

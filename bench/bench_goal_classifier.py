@@ -15,7 +15,6 @@ Targets (issue 18): >= 95 % accuracy and <= 2 % false positives on frames of uns
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import subprocess
 import sys
@@ -26,9 +25,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from machine import machine_info, utc_now
-
-from lfdc.files import atomic_write_text
+from machine import write_results
 
 TASKS = ("object_transport", "object_rotate")
 TRAIN_SEED, HELDOUT_SEED = 20000, 21000
@@ -211,18 +208,16 @@ def main() -> None:
             results[task] = {"error": str(exc)}
     out = {
         "benchmark": "goal_classifier",
-        "when": utc_now(),
-        "commit": commit,
+        "commit": commit,  # the header's, as read before the run
         "uncommitted_changes": dirty,
-        "machine": machine_info(
-            torch=torch.__version__, load_avg=list(__import__("os").getloadavg())
-        ),
         "args": {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()},
         "targets": {"accuracy": TARGET_ACCURACY, "false_positive_rate": TARGET_FP},
         "tasks": results,
         "wall_s": round(time.perf_counter() - t0, 1),
     }
-    atomic_write_text(args.out, json.dumps(out, indent=2) + "\n")
+    write_results(
+        args.out, out, torch=torch.__version__, load_avg=list(__import__("os").getloadavg())
+    )
     for task, r in results.items():
         if "error" in r:
             print(f"{task}: {r['error']}")

@@ -11,16 +11,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import platform
-import sys
-import tempfile
 import time
-from datetime import UTC, datetime
 from pathlib import Path
 
 import casadi
 import numpy as np
+from machine import write_results
 
 from lfdc.errors import PlanError
 from lfdc.runtime.planner import (
@@ -169,25 +165,12 @@ def main() -> None:
     rng = np.random.default_rng(0)
     repeats = 50
     results = {
-        "when_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-        "machine": {
-            "cpu_count": os.cpu_count(),
-            "python": sys.version.split()[0],
-            "platform": platform.platform(),
-            "casadi": casadi.__version__,
-            "numpy": np.__version__,
-        },
         "ring": bench_rings(rng, repeats),
         "line": bench_lines(repeats),
         "contacts_and_paths": bench_contacts_and_paths(repeats),
         "pd_control_loop": bench_pd_loop(),
     }
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=RESULTS.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(results, f, indent=2)
-        f.write("\n")
-    os.replace(tmp, RESULTS)  # never leave half a file
+    write_results(RESULTS, results, casadi=casadi.__version__, numpy=np.__version__)
     print(json.dumps(results, indent=2))
 
 

@@ -31,7 +31,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from machine import machine_info, utc_now
+from machine import provenance, utc_now, write_results
 
 from lfdc.dsl.taskfile import load_task
 from lfdc.files import atomic_write_text
@@ -212,8 +212,6 @@ def main(argv: list[str] | None = None) -> int:
     doc = {
         "benchmark": "bench_sensing",
         "started_utc": started,
-        "finished_utc": utc_now(),
-        "machine": machine_info(),
         "command": "python bench/bench_sensing.py " + " ".join(argv or sys.argv[1:]),
         "seed": args.seed,
         "seed_derivation": SEED_DERIVATION,
@@ -228,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
         "camera_over_state_wall": round(walls["camera"] / max(walls["state"], 1e-9), 2),
         "rows": rows,
     }
-    atomic_write_text(args.out, json.dumps(doc, indent=2) + "\n")
+    write_results(args.out, doc)
     print(f"wrote {args.out}")
     return 0
 
@@ -257,8 +255,7 @@ def _contact_rows(args: argparse.Namespace) -> dict:
         if s.manifest.kind == "learned"
     ]  # fmt: skip
     return {
-        "measured_utc": utc_now(),
-        "machine": machine_info(),
+        **provenance(),  # the rows may be measured at another commit than the file's others
         "seed": args.seed,
         "skills": skills,
         "rows": rows,

@@ -7,9 +7,7 @@ Run: ``python bench/bench_validate.py``.
 
 from __future__ import annotations
 
-import json
 import os
-import platform
 import resource
 import statistics
 import subprocess
@@ -17,6 +15,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from machine import write_results
 
 from lfdc.dsl import entities as ent
 from lfdc.dsl import goals
@@ -112,13 +112,7 @@ def time_validate(path: Path, repeats: int, expect_exit: int = 0) -> dict[str, f
 
 
 def main() -> None:
-    from lfdc.bench_paper.provenance import git_commit
-
     results: dict[str, object] = {
-        "commit": git_commit(),
-        "machine": platform.platform(),
-        "python": platform.python_version(),
-        "cpu_count": os.cpu_count(),
         "load_average_before": [round(x, 2) for x in os.getloadavg()],
     }
     with tempfile.TemporaryDirectory() as tmp:
@@ -151,8 +145,7 @@ def main() -> None:
             print(f"bomb {name}: refused, median {bombs[name]['median_s']:.3f} s wall")
         results["yaml_bombs_refused"] = bombs
     results["load_average_after"] = [round(x, 2) for x in os.getloadavg()]
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
+    write_results(RESULTS, results)
     print(f"wrote {RESULTS}")
 
 

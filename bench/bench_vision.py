@@ -22,7 +22,6 @@ import argparse
 import json
 import math
 import os
-import platform
 import subprocess
 import sys
 import tempfile
@@ -31,9 +30,11 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from machine import provenance, write_results
 
 from lfdc.compiler.tracks import Tracks
 from lfdc.compiler.vision import track_video
+from lfdc.files import atomic_write_text
 from lfdc.sim.scene import EffectsSpec
 from lfdc.sim.scripted import HEAVY_EFFECTS, ScriptedScene, demo_scene
 
@@ -292,28 +293,24 @@ def main() -> None:
             f"({np.median(versus['bare_pass_process_s']):.2f} s as a process)",
             flush=True,
         )
-    if args.compile_only:
+    if args.compile_only:  # the entry says where it was made: the file's header does not
         report = json.loads(args.out.read_text())
-        report["compile_vs_bare_pass"] = versus
+        report["compile_vs_bare_pass"] = {**provenance(), **versus}
+        atomic_write_text(args.out, json.dumps(report, indent=2) + "\n")
     else:
         report = {
             "note": "fps: wall-clock, end to end (decode + both passes + tracking), best of "
             "repeats; cpu_fps: frames per CPU-second of this process (all its threads) and "
             "of the object detection process, less sensitive to other jobs on the 2 shared "
             "cores; compile_vs_bare_pass: seconds, alternating runs of each",
-            "machine": {
-                "cpus": os.cpu_count(),
-                "load_average_1m_at_end": os.getloadavg()[0],
-                "python": platform.python_version(),
-                "opencv": cv2.__version__,
-            },
             "resolution": [640, 480],
             "video_fps": 30,
             "cases": results,
             "compile_vs_bare_pass": versus,
         }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(report, indent=2) + "\n")
+        write_results(
+            args.out, report, load_average_1m_at_end=os.getloadavg()[0], opencv=cv2.__version__
+        )
     print(f"wrote {args.out}")
 
 

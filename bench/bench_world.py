@@ -21,7 +21,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from machine import machine_info, utc_now
+from machine import write_results
 
 from lfdc.sim.camera import OverheadCamera
 from lfdc.sim.scene import EffectsSpec, ObjectSpec, RobotSpec, Scene
@@ -116,10 +116,9 @@ def bench_camera(frames: int) -> dict[str, float]:
 
 
 def main() -> None:
+    # The machine is shared: a 1-minute load above the core count slows every number.
+    load = round(os.getloadavg()[0], 2)
     results = {
-        # The machine is shared: a 1-minute load above the core count slows every number.
-        "machine": machine_info(load_avg_1min_at_start=round(os.getloadavg()[0], 2)),
-        "date_utc": utc_now(),
         "physics_dt_s": 1 / 60,
         "physics": [
             bench_physics(2, 1, 6000),
@@ -129,8 +128,7 @@ def main() -> None:
         "camera": bench_camera(300),
         "targets": {"steps_2_robots": 20000, "steps_10_robots": 5000, "fps_640x480_effects": 300},
     }
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(results, indent=2) + "\n")
+    write_results(OUT, results, load_avg_1min_at_start=load)
     print(json.dumps(results, indent=2))
 
 
