@@ -104,6 +104,14 @@ def test_quick_run_writes_every_part_and_does_not_fall_below_the_committed_resul
     assert (tmp_path / "success_rates.png").stat().st_size > 0
     for video in d["videos"].values():
         assert (tmp_path / video).stat().st_size > 0
+    # --status knows every part the run keeps, by the names it keeps them under
+    from lfdc.bench_paper.paper import QUICK_TRIALS, PaperConfig, planned_parts
+    from lfdc.bench_paper.status import run_status
+
+    cfg = PaperConfig(out=tmp_path, trials=QUICK_TRIALS, quick=True)
+    assert run_status(cfg).to_run == []
+    names = sorted(p.name for p in planned_parts(cfg))
+    assert sorted(p.stem for p in (tmp_path / "parts").glob("*.json")) == names
     # --resume: every part comes back from OUT/parts, nothing learns or trains again
     proc = subprocess.run(
         [sys.executable, "-m", "lfdc", "bench", "paper", "--quick", "--out", str(tmp_path),

@@ -4,6 +4,7 @@ when the run's settings are theirs."""
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -88,3 +89,68 @@ def test_ctrl_c_while_learning_stops_the_run_not_just_the_part(
         learning.learn_part(
             task, "full", tmp_path, tmp_path / "skills", learning.QUICK_LEARN, 0, lambda *a: {}
         )
+
+
+def test_status_says_which_parts_are_kept_and_how_much_training_is_left(
+    tmp_path: Path,
+) -> None:
+    from lfdc.bench_paper.status import run_status
+
+    cfg = paper.PaperConfig(out=tmp_path, trials=2, quick=True, workers=2)
+    planned = paper.planned_parts(cfg)
+    names = [p.name for p in planned]
+    assert len(set(names)) == len(names)
+    # Each row's method (contact rows: one part per reward, the baseline per seed), then
+    # every behaviour baseline seed.
+    assert (
+        names[0] == "intruder_attack_3-method" and names[-1] == "leader_follower_4-baseline-seed2"
+    )
+    assert "object_transport-baseline-seed0" in names and "colour_sorting-method" in names
+    store = cfg.parts(MADE)
+    store.put("intruder_attack_3-method", {"status": "ran", "success_rate": 1.0})
+    store.put("object_transport-method-seed0", {"status": "ran", "success_rate": 0.9})
+    other = paper.PaperConfig(out=tmp_path, trials=30, quick=True).parts(MADE)
+    other.put("intruder_attack_5-method", {"status": "ran", "success_rate": 1.0})
+    run = tmp_path / "skills" / ".runs" / "transport-abc" / "checkpoint"
+    run.mkdir(parents=True)
+    (run / "checkpoint.json").write_text('{"env_steps": 1200, "wall_s": 95.5}')
+
+    state = run_status(cfg)
+    kept = [p.planned.name for p in state.parts if p.kept]
+    assert kept == ["intruder_attack_3-method", "object_transport-method-seed0"]  # not trials=30
+    assert state.parts[0].made is not None and state.parts[0].made["commit"] == "abc"
+    learning = [p for p in state.to_run if not p.parallel and p.training_s]
+    baselines = [p for p in state.to_run if p.parallel]
+    assert len(baselines) == 12  # four behaviour rows, three seeds, two at a time
+    assert state.training_left_s() == pytest.approx(
+        len(learning) * cfg.learn.budget_s + 6 * cfg.budget.wall_budget_s
+    )
+    assert [(c.folder, c.env_steps, c.wall_s) for c in state.checkpoints] == [
+        ("transport-abc", 1200, 95.5)
+    ]
+
+
+def test_lfdc_bench_paper_status_prints_the_parts_and_runs_nothing(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    cfg = paper.PaperConfig(out=tmp_path, trials=2, quick=True)
+    cfg.parts(MADE).put("intruder_attack_3-method", {"status": "ran", "success_rate": 1.0})
+    before = sorted(tmp_path.rglob("*"))
+    proc = subprocess.run(
+        [sys.executable, "-m", "lfdc", "bench", "paper", "--quick", "--trials", "2",
+         "--out", str(tmp_path), "--status"],
+        capture_output=True, text=True, env={**os.environ, "COLUMNS": "200"},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    total = len(paper.planned_parts(cfg))
+    assert f"1 of {total} parts kept" in proc.stdout
+    assert "intruder_attack_3-method" in proc.stdout and "to run" in proc.stdout
+    assert sorted(tmp_path.rglob("*")) == before  # nothing written, nothing run
+
+
+def test_the_planned_parts_are_those_the_committed_quick_run_kept(tmp_path: Path) -> None:
+    committed = Path(__file__).resolve().parents[1] / "bench" / "results" / "paper_quick.json"
+    used = json.loads(committed.read_text())["parts"]["parts"]
+    cfg = paper.PaperConfig(out=tmp_path, trials=paper.QUICK_TRIALS, quick=True)
+    assert sorted(p.name for p in paper.planned_parts(cfg)) == sorted(used)

@@ -116,6 +116,49 @@ class PaperConfig:
         return PartStore(self.out / PARTS_DIR, self.settings(), made, self.resume)
 
 
+def method_part(row: TableRow) -> str:
+    """The part holding a row's method trials (for colour sorting, its learning too)."""
+    return f"{row.key}-method"
+
+
+def training_part(row: TableRow, part: str, seed: int) -> str:
+    """The part of one training of a row: a reward's skill, or a baseline seed."""
+    return f"{row.key}-{part}-seed{seed}"
+
+
+@dataclass(frozen=True)
+class PlannedPart:
+    """One part of a full run and the wall clock its training may take (0: trials only)."""
+
+    name: str
+    training_s: float
+    parallel: bool = False  # trained beside others, ``workers`` at a time (the baselines)
+
+
+def planned_parts(cfg: PaperConfig) -> list[PlannedPart]:
+    """Every part :func:`run_paper` keeps, in the order it runs them."""
+    from lfdc.bench_paper.learning import REWARD_OF_PART
+
+    planned = []
+    for row in TABLE_I:
+        if row.needs == "learn":
+            for part in REWARD_OF_PART:
+                seeds = cfg.baseline_seeds if part == "baseline" else (LEARN_SEED,)
+                planned += [
+                    PlannedPart(training_part(row, part, s), cfg.learn.budget_s) for s in seeds
+                ]
+        else:  # colour sorting learns its one-robot push inside its method part
+            learns = row.needs == "transport_skill"
+            planned.append(PlannedPart(method_part(row), cfg.learn.budget_s if learns else 0.0))
+    for row in TABLE_I:
+        if row.needs is None:
+            planned += [
+                PlannedPart(training_part(row, "baseline", s), cfg.budget.wall_budget_s, True)
+                for s in TRAIN_SEEDS
+            ]
+    return planned
+
+
 def _cannot(reason: str) -> dict[str, Any]:
     return {"status": CANNOT_RUN, "reason": reason, "success_rate": None}
 
@@ -190,7 +233,7 @@ def _contact_parts(
         seeds = cfg.baseline_seeds if part == "baseline" else (LEARN_SEED,)
         learn = partial(learn_part, task_file, reward, demos, skills, cfg.learn)
         runs = [
-            parts_kept.run(f"{row.key}-{part}-seed{s}", partial(learn, s, evaluate_task), log)
+            parts_kept.run(training_part(row, part, s), partial(learn, s, evaluate_task), log)
             for s in seeds
         ]
         failed = [r for r in runs if r.get("status") != "ran"]
@@ -247,7 +290,7 @@ def _baselines(
     """Every behaviour row's baseline, three seeds each, two trainings at once (one a core);
     each training is kept as it ends."""
     jobs = [(row, seed, s) for row, seed in rows for s in TRAIN_SEEDS]
-    names = [f"{row.key}-baseline-seed{s}" for row, _, s in jobs]
+    names = [training_part(row, "baseline", s) for row, _, s in jobs]
     runs: dict[int, dict[str, Any]] = {}
     for i, name in enumerate(names):
         if (kept := parts_kept.take(name, log)) is not None:
@@ -302,7 +345,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
             }
             if row.needs == "transport_skill":
                 entry["method"] = parts_kept.run(
-                    f"{row.key}-method",
+                    method_part(row),
                     partial(_sorting, row, seeds[row.key], cfg, Path(tmp), log),
                     log,
                 )
@@ -324,7 +367,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
                 }
             else:
                 entry["method"] = parts_kept.run(
-                    f"{row.key}-method",
+                    method_part(row),
                     partial(_evaluator(row, seeds[row.key], cfg), task_file),
                     log,
                 )

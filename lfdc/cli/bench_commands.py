@@ -7,11 +7,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import typer
 
 from lfdc.cli.options import MAX_TRIALS, check_outputs, ray_option
+
+if TYPE_CHECKING:
+    from lfdc.bench_paper.paper import PaperConfig
 
 bench_app = typer.Typer(
     help="Rerun the paper's evaluation (paper) and measure speeds (perf).",
@@ -49,6 +52,13 @@ def paper(
             "--resume", help="take finished parts from OUT/parts made with the same settings"
         ),
     ] = False,
+    status: Annotated[
+        bool,
+        typer.Option(
+            "--status",
+            help="say which parts of the run in OUT are kept and what is left; run nothing",
+        ),
+    ] = False,
 ) -> None:
     """Table I and II: demos, compile, learn where needed, method and fair baseline."""
     from lfdc.bench_paper.compare import regressions
@@ -60,6 +70,14 @@ def paper(
 
     if out.exists() and not out.is_dir():
         raise LfdcError(f"{out}: --out must be a folder, and this is a file")
+    if trials is None:
+        trials = QUICK_TRIALS if quick else FULL_TRIALS
+    if status:
+        _print_status(
+            PaperConfig(out=out, trials=trials, quick=quick, sensing=sensing, seed=seed,
+                        workers=workers)
+        )  # fmt: skip
+        return
     check_outputs([compare] if compare else [], [out / "results.json", out / "report.md"])
     committed = None
     if compare is not None:
@@ -67,8 +85,6 @@ def paper(
             committed = json.loads(compare.read_text())
         except (OSError, ValueError) as exc:
             raise LfdcError(f"{compare}: cannot read committed results: {exc}") from None
-    if trials is None:
-        trials = QUICK_TRIALS if quick else FULL_TRIALS
     backend = backend_from_options(ray, workers)
     connect_backend(backend)
     cfg = PaperConfig(
@@ -86,6 +102,35 @@ def paper(
             typer.echo(f"regression: {line}", err=True)
         if problems:
             raise typer.Exit(1)
+
+
+def _print_status(cfg: PaperConfig) -> None:
+    """The parts of the run in ``cfg.out``: kept (where, when) or still to run."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from lfdc.bench_paper.status import run_status
+
+    state = run_status(cfg)
+    table = Table("state", "training", "made at")
+    table.add_column("part", no_wrap=True)
+    for part in state.parts:
+        made = part.made or {}
+        where = f"{str(made.get('commit', '?'))[:8]} {made.get('finished_utc', '?')}"
+        budget = f"{part.planned.training_s / 60:.0f} min" if part.planned.training_s else "-"
+        table.add_row(
+            "kept" if part.kept else "to run", budget, where if part.kept else "", part.planned.name
+        )
+    console = Console()
+    console.print(table)
+    for c in state.checkpoints:
+        console.print(f"checkpoint {c.folder}: {c.env_steps} env steps, {c.wall_s / 60:.1f} min")
+    left = state.training_left_s()
+    console.print(
+        f"{len(state.parts) - len(state.to_run)} of {len(state.parts)} parts kept in "
+        f"{cfg.out}; {len(state.to_run)} to run, up to {left / 3600:.1f} h of training "
+        "(their trials and demos come on top)"
+    )
 
 
 @bench_app.command("perf")
