@@ -40,12 +40,15 @@ class LearningCheckpoint:
 
 @dataclass(frozen=True)
 class RunStatus:
+    """Every planned part's state, the learnings' checkpoints, and the run's workers."""
+
     parts: list[PartState]
     checkpoints: list[LearningCheckpoint]
     workers: int
 
     @property
     def to_run(self) -> list[PlannedPart]:
+        """The parts not kept yet, in the order the run takes them."""
         return [p.planned for p in self.parts if not p.kept]
 
     def training_left_s(self) -> float:
