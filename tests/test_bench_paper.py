@@ -70,7 +70,7 @@ def test_the_report_sets_every_row_beside_the_papers_numbers(tmp_path: Path) -> 
     for family, conditions in TABLE_II.items():
         for name, rate in conditions.items():
             assert f"| {family} | {name} |" in text and f"{100 * rate:.0f} %" in text
-    assert "cannot run yet" in text  # the contact rows, until lfdc learn lands
+    assert "cannot run yet" not in text  # every row of both tables runs
     png = bar_chart(d, tmp_path / "chart.png")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -100,7 +100,7 @@ def test_quick_run_writes_every_part_and_does_not_fall_below_the_committed_resul
     assert time.perf_counter() - t0 < 600  # the CI limit
     d = json.loads((tmp_path / "results.json").read_text())
     assert [r["key"] for r in d["table_i"]] == [r.key for r in TABLE_I]
-    assert (tmp_path / "report.md").read_text().count("cannot run yet") >= 1
+    assert "cannot run yet" not in (tmp_path / "report.md").read_text()
     assert (tmp_path / "success_rates.png").stat().st_size > 0
     for video in d["videos"].values():
         assert (tmp_path / video).stat().st_size > 0

@@ -101,10 +101,8 @@ def test_status_says_which_parts_are_kept_and_how_much_training_is_left(
     names = [p.name for p in planned]
     assert len(set(names)) == len(names)
     # Each row's method (contact rows: one part per reward, the baseline per seed), then
-    # every behaviour baseline seed.
-    assert (
-        names[0] == "intruder_attack_3-method" and names[-1] == "leader_follower_4-baseline-seed2"
-    )
+    # every baseline seed of the rows that learn no contact skill.
+    assert names[0] == "intruder_attack_3-method" and names[-1] == "colour_sorting-baseline-seed2"
     assert "object_transport-baseline-seed0" in names and "colour_sorting-method" in names
     store = cfg.parts(MADE)
     store.put("intruder_attack_3-method", {"status": "ran", "success_rate": 1.0})
@@ -121,9 +119,9 @@ def test_status_says_which_parts_are_kept_and_how_much_training_is_left(
     assert state.parts[0].made is not None and state.parts[0].made["commit"] == "abc"
     learning = [p for p in state.to_run if not p.parallel and p.training_s]
     baselines = [p for p in state.to_run if p.parallel]
-    assert len(baselines) == 12  # four behaviour rows, three seeds, two at a time
+    assert len(baselines) == 15  # four behaviour rows and sorting, three seeds, two at a time
     assert state.training_left_s() == pytest.approx(
-        len(learning) * cfg.learn.budget_s + 6 * cfg.budget.wall_budget_s
+        len(learning) * cfg.learn.budget_s + 8 * cfg.budget.wall_budget_s
     )
     assert [(c.folder, c.env_steps, c.wall_s) for c in state.checkpoints] == [
         ("transport-abc", 1200, 95.5)

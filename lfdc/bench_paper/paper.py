@@ -2,11 +2,12 @@
 
 Per row: the family's demonstration is recorded (behaviour tasks with 3 robots, contact
 tasks with the family's own) and compiled by ``lfdc compile``'s pipeline, and the method is
-evaluated on randomised scenes, the baseline on the very same scenes. Behaviour rows: the
-fair naive-SAC baseline of ``baseline_fair`` (three training seeds). Contact rows
-(``learning``): the skill learned with each reward of Table II, the naive reward being the
-baseline. Colour sorting runs a one-robot transport skill, learned once from its demos (its
-pushes are one robot's each, the contact rows' two pushers'). A part
+evaluated on randomised scenes, the baseline on the very same scenes. Behaviour rows and
+colour sorting: the fair naive-SAC baseline of ``baseline_fair`` (three training seeds,
+centralised control of every robot). Contact rows (``learning``): the skill learned with
+each reward of Table II, the naive reward being the baseline. Colour sorting runs a
+one-robot transport skill, learned once from its demos (its pushes are one robot's each,
+the contact rows' two pushers'). A part
 that cannot run keeps its row with ``status: cannot run yet`` and the reason, so the
 tables always have every row. Every part is kept in ``OUT/parts`` as it ends
 (:mod:`lfdc.bench_paper.parts`), and ``resume`` takes those made with the same settings.
@@ -58,10 +59,6 @@ LEARN_SEED = 0  # SAC, training scenes and classifier (lfdc learn's default)
 # Colour sorting's one-robot transport learns with the keypoint reward: the goal classifier
 # C(I) is trained for object_pose goals, not yet for zone_by_attribute ones.
 SORTING_REWARD = "ik"
-BASELINE_SORTING_MISSING = (
-    "no naive-SAC env for colour sorting: the hand-made-reward baseline covers the behaviour "
-    "tasks and the single contact skills"
-)
 
 
 @dataclass(frozen=True)
@@ -151,7 +148,7 @@ def planned_parts(cfg: PaperConfig) -> list[PlannedPart]:
             learns = row.needs == "transport_skill"
             planned.append(PlannedPart(method_part(row), cfg.learn.budget_s if learns else 0.0))
     for row in TABLE_I:
-        if row.needs is None:
+        if row.needs != "learn":
             planned += [
                 PlannedPart(training_part(row, "baseline", s), cfg.budget.wall_budget_s, True)
                 for s in TRAIN_SEEDS
@@ -287,8 +284,14 @@ def _baselines(
     parts_kept: PartStore,
     log: Callable[[str], None],
 ) -> dict[str, dict]:
-    """Every behaviour row's baseline, three seeds each, two trainings at once (one a core);
-    each training is kept as it ends."""
+    """The naive-SAC baseline of every row that learns no contact skill (the behaviour rows,
+    colour sorting), three seeds each, two trainings at once (one a core); each training is
+    kept as it ends. A row runs with its robots, else its family's default (as its method)."""
+    from lfdc.sim.families import FAMILIES
+
+    def robots(row: TableRow) -> int:
+        return row.robots or FAMILIES.get(row.family).default_robots
+
     jobs = [(row, seed, s) for row, seed in rows for s in TRAIN_SEEDS]
     names = [training_part(row, "baseline", s) for row, _, s in jobs]
     runs: dict[int, dict[str, Any]] = {}
@@ -308,7 +311,7 @@ def _baselines(
         run_jobs(
             train_and_eval,
             [
-                (row.family, row.robots or DEMO_ROBOTS, s, seed, cfg.trials, cfg.budget)
+                (row.family, robots(row), s, seed, cfg.trials, cfg.budget)
                 for row, seed, s in (jobs[i] for i in todo)
             ],
             backend=cfg.backend(start_method="spawn"),
@@ -349,8 +352,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
                     partial(_sorting, row, seeds[row.key], cfg, Path(tmp), log),
                     log,
                 )
-                entry["baseline"] = _cannot(BASELINE_SORTING_MISSING)
-                rows.append(entry)
+                rows.append(entry)  # its baseline trains with the behaviour rows'
                 continue
             if row.family not in compiled:
                 compiled[row.family] = _compile_demo(row.family, cfg, Path(tmp))
@@ -373,8 +375,8 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
                 )
             log(f"{row.label}: method {_rate(entry['method'])}")
             rows.append(entry)
-    behaviour = [(r, seeds[r.key]) for r in TABLE_I if r.needs is None]
-    for key, result in _baselines(behaviour, cfg, parts_kept, log).items():
+    trained = [(r, seeds[r.key]) for r in TABLE_I if r.needs != "learn"]
+    for key, result in _baselines(trained, cfg, parts_kept, log).items():
         entry = next(e for e in rows if e["key"] == key)
         entry["baseline"] = result
         log(f"{entry['label']}: baseline {result['success_rate']:.0%} (3 seeds)")

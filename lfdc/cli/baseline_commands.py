@@ -1,4 +1,5 @@
-"""``lfdc baseline``: train and evaluate the paper's naive-SAC baseline (behaviour tasks).
+"""``lfdc baseline``: train and evaluate the paper's naive-SAC baseline (the behaviour
+tasks and colour sorting).
 
 torch and stable-baselines3 are imported inside the command bodies, so other commands keep
 starting fast.
@@ -28,7 +29,9 @@ baseline_app = typer.Typer(
 
 @baseline_app.command("train")
 def train(
-    family: Annotated[str, typer.Argument(help="intruder_attack or leader_follower")],
+    family: Annotated[
+        str, typer.Argument(help="intruder_attack, leader_follower or colour_sorting")
+    ],
     out: Annotated[
         Path, typer.Option("-o", "--out", help="model to write (.zip; folders created)")
     ],

@@ -135,8 +135,10 @@ def test_line_reward_is_highest_on_the_slots() -> None:
 def test_rejects_contact_tasks_and_bad_robot_counts() -> None:
     with pytest.raises(LfdcError, match="did you mean 'intruder_attack'"):
         BehaviourEnv("intruder_atack", 3)
-    with pytest.raises(LfdcError, match="behaviour tasks only"):
+    with pytest.raises(LfdcError, match="transport's and rotate's: lfdc learn --reward naive"):
         BehaviourEnv("object_transport", 2)
+    with pytest.raises(LfdcError, match="its baseline env is SortingEnv"):
+        BehaviourEnv("colour_sorting", 2)
     with pytest.raises(LfdcError, match=r"2\.\.10 robots"):
         BehaviourEnv("leader_follower", 1)
 
@@ -229,4 +231,4 @@ def test_cli_eval_writes_json(tiny_models: tuple[Path, Path, object], tmp_path: 
         app, ["baseline", "train", "object_rotate", "-o", str(tmp_path / "m.zip"), "--steps", "9"]
     )
     assert isinstance(bad.exception, LfdcError)  # lfdc.cli.main prints it and exits 1
-    assert "behaviour tasks only" in str(bad.exception)
+    assert "lfdc learn --reward naive" in str(bad.exception)

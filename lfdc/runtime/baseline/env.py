@@ -35,6 +35,9 @@ from lfdc.sim.world import World
 
 BehaviourFamily = Literal["intruder_attack", "leader_follower"]
 BEHAVIOUR_FAMILIES: tuple[str, ...] = get_args(BehaviourFamily)
+# The families with a naive-SAC baseline of their own: the behaviour tasks (this env) and
+# colour sorting (sorting_env). Transport's and rotate's is ``lfdc learn --reward naive``.
+BASELINE_FAMILIES: tuple[str, ...] = (*BEHAVIOUR_FAMILIES, "colour_sorting")
 
 # The behaviour tasks' goals, as in examples/intruder_attack.yaml and leader_follower.yaml.
 RING_RADIUS_M = intruder_attack.RING_RADIUS_M
@@ -70,26 +73,28 @@ def observation_scale(robots: int, extra: int = 0) -> np.ndarray:
 
 
 class ScaledObservation(gym.ObservationWrapper[np.ndarray, np.ndarray, np.ndarray]):
-    """:class:`BehaviourEnv` with its observation divided by :func:`observation_scale`."""
+    """A baseline env (:class:`BehaviourEnv`, the sorting env) with its observation divided
+    by its ``scale`` (:func:`observation_scale` for the behaviour tasks)."""
 
-    def __init__(self, env: BehaviourEnv) -> None:
+    def __init__(self, env: gym.Env[np.ndarray, np.ndarray]) -> None:
         super().__init__(env)
-        self.scale = observation_scale(env.robots, env.path_features)
+        self.scale: np.ndarray = env.scale  # type: ignore[attr-defined]
 
     def observation(self, observation: np.ndarray) -> np.ndarray:
         return (observation / self.scale).astype(np.float32)
 
 
-def check_family(family: str) -> BehaviourFamily:
+def check_family(family: str) -> str:
     """``family`` if the baseline covers it, else a user error naming the ones it does."""
-    if family not in BEHAVIOUR_FAMILIES:
+    if family not in BASELINE_FAMILIES:
         from lfdc.suggest import did_you_mean
 
         raise LfdcError(
-            f"the naive-SAC baseline covers the behaviour tasks only, not '{family}'"
-            f"{did_you_mean(family, BEHAVIOUR_FAMILIES)}; one of {', '.join(BEHAVIOUR_FAMILIES)}"
+            f"the naive-SAC baseline covers the behaviour tasks and colour sorting, not "
+            f"'{family}'{did_you_mean(family, BASELINE_FAMILIES)}; one of "
+            f"{', '.join(BASELINE_FAMILIES)} (transport's and rotate's: lfdc learn --reward naive)"
         )
-    return family  # type: ignore[return-value]
+    return family
 
 
 def episode_seconds(scene: Scene) -> float:
@@ -118,13 +123,16 @@ class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
         weights: RewardWeights | None = None,
         path_observation: bool = False,
     ) -> None:
-        self.family = check_family(family)
+        if check_family(family) not in BEHAVIOUR_FAMILIES:
+            raise LfdcError(f"'{family}' is not a behaviour task: its baseline env is SortingEnv")
+        self.family: BehaviourFamily = family  # type: ignore[assignment]
         if not 2 <= robots <= 10:
             raise LfdcError(f"the baseline needs 2..10 robots, got {robots}")
         self.robots = robots
         self.weights = weights or RewardWeights()
         self.target_kind = FAMILIES.get(self.family).reference_kind
         self.path_features = path_features(self.family, robots, path_observation)
+        self.scale = observation_scale(robots, self.path_features)
         n_obs = ROBOT_FEATURES * robots + TARGET_FEATURES + self.path_features
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2 * robots,), np.float32)
@@ -264,6 +272,7 @@ class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
 
 
 __all__ = [
+    "BASELINE_FAMILIES",
     "BEHAVIOUR_FAMILIES",
     "CONTROL_DT_S",
     "LINE_SPACING_M",

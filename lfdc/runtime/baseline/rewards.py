@@ -1,4 +1,5 @@
-"""Hand-made rewards of the paper's naive-SAC baseline (Sec. V), for the behaviour tasks.
+"""Hand-made rewards of the paper's naive-SAC baseline (Sec. V): the behaviour tasks and
+colour sorting.
 
 The paper's baseline is "a naive RL approach using the SAC algorithm" whose rewards are
 "manually engineered according to each task's nature": for the intruder attack, the
@@ -31,12 +32,16 @@ class RewardWeights:
     ``gap`` (ring only, off by default: not in the paper's baseline) charges the mean error
     of the angular gaps between neighbours from ``2 pi / N`` (rad), an even-ring term for
     measuring how much of the baseline's failure is the reward's blindness to spacing.
+    ``reach`` (colour sorting only) scales, relative to ``distance``, the distance from the
+    nearest robot to the nearest object not yet in its zone: an object moves only when a
+    robot pushes it, so the object term alone tells a robot nothing until it touches one.
     """
 
     distance: float = 10.0
     bonus: float = 1.0
     collision: float = 0.2
     gap: float = 0.0
+    reach: float = 0.5  # colour sorting only: the nearest robot's way to an object to sort
 
     def to_json(self) -> dict[str, float]:
         return asdict(self)
@@ -125,4 +130,45 @@ def line_reward(
     return _combine(errors, tol_m, contact_fraction, weights or RewardWeights())
 
 
-__all__ = ["RewardTerms", "RewardWeights", "assign_slots", "line_reward", "ring_reward"]
+def sorting_reward(
+    object_xy: np.ndarray,
+    zone_xy: np.ndarray,
+    robot_xy: np.ndarray,
+    in_zone: np.ndarray,
+    *,
+    contact_fraction: float = 0.0,
+    weights: RewardWeights | None = None,
+) -> RewardTerms:
+    """Colour sorting: minus the mean distance of each object to the centre of its zone and
+    the nearest robot's distance to the nearest object still out of its zone; the bonus is
+    paid for the fraction of objects in their zones (all of them: ``all_within``)."""
+    obj = np.asarray(object_xy, dtype=float).reshape(-1, 2)
+    goal = np.asarray(zone_xy, dtype=float).reshape(-1, 2)
+    done = np.asarray(in_zone, dtype=bool).reshape(-1)
+    w = weights or RewardWeights()
+    errors = np.linalg.norm(obj - goal, axis=1)
+    todo = obj[~done]
+    robots = np.asarray(robot_xy, dtype=float).reshape(-1, 2)
+    reach = (
+        float(np.linalg.norm(robots[:, None, :] - todo[None, :, :], axis=2).min())
+        if len(todo)
+        else 0.0
+    )
+    reward = (
+        -w.distance * (float(errors.mean()) + w.reach * reach)
+        + w.bonus * float(done.mean())
+        - w.collision * contact_fraction
+    )
+    return RewardTerms(
+        reward, float(errors.mean()), float(errors.max()), bool(done.all()), contact_fraction
+    )
+
+
+__all__ = [
+    "RewardTerms",
+    "RewardWeights",
+    "assign_slots",
+    "line_reward",
+    "ring_reward",
+    "sorting_reward",
+]

@@ -1,8 +1,8 @@
 """Train the naive-SAC baseline with stable-baselines3 and evaluate a saved model.
 
-Training is SB3's SAC with the paper's MLP (two layers of 64) on :class:`BehaviourEnv`,
-one gradient step per ``train_freq`` env steps (the gradient step, ~6-7 ms on this CPU,
-bounds the speed). A model is one SB3 ``.zip`` with an lfdc manifest beside the weights
+Training is SB3's SAC with the paper's MLP (two layers of 64) on the family's env
+(:func:`make_env`: the behaviour tasks' or colour sorting's), one gradient step per
+``train_freq`` env steps (the gradient step, ~6-7 ms on this CPU, bounds the speed). A model is one SB3 ``.zip`` with an lfdc manifest beside the weights
 (family, robots, the budget in steps and wall time, hyper-parameters, versions, spaces and
 the weights' hash), checked again on load.
 
@@ -36,10 +36,10 @@ from lfdc.runtime.baseline.env import (
     BehaviourEnv,
     ScaledObservation,
     check_family,
-    observation_scale,
-    path_features,
 )
 from lfdc.runtime.baseline.rewards import RewardWeights
+from lfdc.runtime.baseline.sorting_env import FAMILY as SORTING
+from lfdc.runtime.baseline.sorting_env import SortingEnv
 
 if TYPE_CHECKING:
     from stable_baselines3 import SAC
@@ -50,6 +50,7 @@ if TYPE_CHECKING:
 MANIFEST_NAME = "lfdc_baseline.json"
 MANIFEST_FORMAT = "lfdc-baseline-sac/1"
 METHOD = "naive_sac"
+BaselineEnv = BehaviourEnv | SortingEnv
 
 
 @dataclass(frozen=True)
@@ -114,10 +115,7 @@ class BaselineManifest:
             "train_success_rate": round(self.train_success_rate, 4),
             "train_scene_seeds": [TRAIN_SEED_BASE, TRAIN_SEED_BASE + TRAIN_SEED_SPAN],
             "observation_shape": list(self.observation_shape),
-            "observation_scale": observation_scale(
-                self.config.robots,
-                path_features(self.config.family, self.config.robots, self.config.path_observation),
-            ).tolist(),
+            "observation_scale": make_env(self.config, self.weights).scale.tolist(),
             "action_shape": list(self.action_shape),
             "policy_sha256": self.policy_sha256,
             "versions": self.versions,
@@ -139,6 +137,16 @@ class BaselineManifest:
             policy_sha256=str(d["policy_sha256"]),
             versions=dict(d.get("versions", {})),
         )
+
+
+def make_env(config: TrainConfig, weights: RewardWeights | None = None) -> BaselineEnv:
+    """The env ``config``'s family trains and is evaluated in."""
+    check_family(config.family)
+    if config.family == SORTING:
+        return SortingEnv(config.robots, weights=weights)
+    return BehaviourEnv(
+        config.family, config.robots, weights=weights, path_observation=config.path_observation
+    )
 
 
 def _versions() -> dict[str, str]:
@@ -175,14 +183,11 @@ def train_baseline(
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.logger import Logger
 
-    check_family(config.family)
     if config.steps < 1:
         raise LfdcError(f"--steps must be positive, got {config.steps}")
     torch.set_num_threads(1)
     weights = weights or RewardWeights()
-    env = BehaviourEnv(
-        config.family, config.robots, weights=weights, path_observation=config.path_observation
-    )
+    env = make_env(config, weights)
     model = SAC(
         "MlpPolicy",
         ScaledObservation(env),
@@ -265,7 +270,7 @@ def read_manifest(path: str | os.PathLike[str]) -> BaselineManifest:
     return manifest
 
 
-def load_baseline(path: str | os.PathLike[str]) -> tuple[SAC, BaselineManifest, BehaviourEnv]:
+def load_baseline(path: str | os.PathLike[str]) -> tuple[SAC, BaselineManifest, BaselineEnv]:
     """A saved model, its manifest and a fresh env whose spaces match the model's."""
     import torch
     from stable_baselines3 import SAC
@@ -273,9 +278,7 @@ def load_baseline(path: str | os.PathLike[str]) -> tuple[SAC, BaselineManifest, 
     torch.set_num_threads(1)
     manifest = read_manifest(path)
     cfg = manifest.config
-    env = BehaviourEnv(
-        cfg.family, cfg.robots, weights=manifest.weights, path_observation=cfg.path_observation
-    )
+    env = make_env(cfg, manifest.weights)
     model = SAC.load(Path(path), device="cpu")
     for what, mine, theirs in (
         ("observation", env.observation_space.shape, model.observation_space.shape),
@@ -289,19 +292,19 @@ def load_baseline(path: str | os.PathLike[str]) -> tuple[SAC, BaselineManifest, 
     return model, manifest, env
 
 
-def run_episode(model: SAC, env: BehaviourEnv, scene_seed: int, *, index: int = 0) -> TrialResult:
+def run_episode(model: SAC, env: BaselineEnv, scene_seed: int, *, index: int = 0) -> TrialResult:
     """One deterministic episode on scene ``scene_seed``, judged by the shared checks."""
     from lfdc.runtime.trial import TrialResult
 
     t0 = time.perf_counter()
-    scale = observation_scale(env.robots, env.path_features)
     obs, _ = env.reset(options={"scene_seed": scene_seed})
     episode_return = 0.0
-    truncated = False
-    while not truncated:
-        action, _ = model.predict(obs / scale, deterministic=True)
-        obs, reward, _, truncated, _ = env.step(action)
+    done = False
+    while not done:
+        action, _ = model.predict(obs / env.scale, deterministic=True)
+        obs, reward, terminated, truncated, _ = env.step(action)
         episode_return += reward
+        done = terminated or truncated
     verdict = env.judge()
     metrics = {k: round(float(v), 5) for k, v in verdict.metrics.items()}
     metrics["episode_return"] = round(episode_return, 4)
@@ -362,6 +365,7 @@ __all__ = [
     "TrainConfig",
     "evaluate_baseline",
     "load_baseline",
+    "make_env",
     "read_manifest",
     "run_episode",
     "train_baseline",
