@@ -79,8 +79,11 @@ def main() -> None:
         ["git", "-C", str(ROOT), "rev-parse", args.then], capture_output=True, text=True,
         check=True,
     ).stdout.strip()  # fmt: skip
-    with tempfile.TemporaryDirectory(prefix="lfdc-suite-then-") as tmp:
-        then_tree = Path(tmp) / "tree"
+    # Beside this checkout, as every checkout sits: tests read ../shared from there.
+    with tempfile.TemporaryDirectory(
+        prefix=".lfdc-suite-then-", dir=ROOT.parent, ignore_cleanup_errors=True
+    ) as tmp:
+        then_tree = Path(tmp)
         subprocess.run(
             ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(then_tree), then_commit],
             check=True, capture_output=True,
