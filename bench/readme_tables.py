@@ -56,7 +56,8 @@ def table_i() -> list[str]:
     quick = " with `--quick` (tiny baseline budgets, not the paper's)" if cfg["quick"] else ""
     lines = [
         f"Table I, `lfdc bench paper`{quick}: {cfg['trials']} trials a row, "
-        f"{d['sensing']['mode']} sensing, `{name}`, "
+        f"{d['sensing']['mode']} sensing (the behaviour and sorting baselines act on the "
+        f"simulator's state), `{name}`, "
         f"{_made(d)}, {d['machine']['cpu_count']} cores, {d['date_utc']}, "
         f"baseline {len(cfg['baseline_train_seeds'])} seeds x "
         f"{cfg['baseline_budget']['wall_budget_s']:.0f} s.",

@@ -48,6 +48,12 @@ if TYPE_CHECKING:
 
 Sensing = Literal["camera", "state"]
 RESULTS_FORMAT = "lfdc-bench-paper/1"
+# Who perceives through ``--sensing``: the trials run as lfdc eval runs them; the naive-SAC
+# baselines of the behaviour rows and sorting are SB3 policies on the simulator's state.
+SENSING_NOTE = (
+    "the method's trials and the contact rows' skills run through lfdc eval with it; the "
+    "behaviour and sorting baselines act on the simulator's state"
+)
 # --quick: trials per row (the full run's default is the paper's 30).
 QUICK_TRIALS = 4
 # The paper's trials per row.
@@ -411,7 +417,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
             "contact_baseline_train_seeds": list(cfg.baseline_seeds),
             "contact_learning": {**cfg.learn.to_json(), "seed": LEARN_SEED},
         },
-        "sensing": {"mode": cfg.sensing, "note": "passed to lfdc eval"},
+        "sensing": {"mode": cfg.sensing, "note": SENSING_NOTE},
         "table_i": rows,
         "table_ii": table_ii,
         "videos": videos,
