@@ -26,12 +26,12 @@ import gymnasium as gym
 import numpy as np
 
 from lfdc.errors import LfdcError
+from lfdc.runtime.baseline.centralised import CONTROL_DT_S, CentralisedEnv
 from lfdc.runtime.baseline.rewards import RewardTerms, RewardWeights, line_reward, ring_reward
 from lfdc.sim.families import FAMILIES, intruder_attack, leader_follower
 from lfdc.sim.generate import TRAIN_SEED_BASE, TRAIN_SEED_SPAN, generate_scene, training_scene_seed
 from lfdc.sim.scene import Scene
-from lfdc.sim.success import Rollout, Verdict, path_slots
-from lfdc.sim.world import World
+from lfdc.sim.success import Verdict, path_slots
 
 BehaviourFamily = Literal["intruder_attack", "leader_follower"]
 BEHAVIOUR_FAMILIES: tuple[str, ...] = get_args(BehaviourFamily)
@@ -42,9 +42,6 @@ BASELINE_FAMILIES: tuple[str, ...] = (*BEHAVIOUR_FAMILIES, "colour_sorting")
 # The behaviour tasks' goals, as in examples/intruder_attack.yaml and leader_follower.yaml.
 RING_RADIUS_M = intruder_attack.RING_RADIUS_M
 LINE_SPACING_M = leader_follower.FOLLOW_SPACING_M
-CONTROL_HZ = 10
-SUBSTEPS = 6  # 60 Hz physics / 10 Hz control
-CONTROL_DT_S = SUBSTEPS / 60.0
 # The intruder attack's ring segment has a 30 s timeout in the example task file.
 INTRUDER_EPISODE_S = 30.0
 # After the leader stops: time for the line to settle plus the success check's 3 s hold.
@@ -106,14 +103,12 @@ def episode_seconds(scene: Scene) -> float:
     return leader.path.start_s + leader.path.length_m() / leader.path.speed_mps + FOLLOWER_SETTLE_S
 
 
-class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
+class BehaviourEnv(CentralisedEnv):
     """Centralised control of N robots for the intruder attack or the leader follower.
 
     ``reset(options={"scene_seed": k})`` plays scene ``k``; without it the scene seed is drawn
     from the env's generator inside the training range (see :data:`TRAIN_SEED_BASE`).
     """
-
-    metadata = {"render_modes": []}  # noqa: RUF012 (gymnasium's convention)
 
     def __init__(
         self,
@@ -128,20 +123,11 @@ class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
         self.family: BehaviourFamily = family  # type: ignore[assignment]
         if not 2 <= robots <= 10:
             raise LfdcError(f"the baseline needs 2..10 robots, got {robots}")
-        self.robots = robots
-        self.weights = weights or RewardWeights()
         self.target_kind = FAMILIES.get(self.family).reference_kind
         self.path_features = path_features(self.family, robots, path_observation)
-        self.scale = observation_scale(robots, self.path_features)
         n_obs = ROBOT_FEATURES * robots + TARGET_FEATURES + self.path_features
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (2 * robots,), np.float32)
-        self.world: World | None = None
-        self.scene: Scene | None = None
-        self._robot_hist: list[np.ndarray] = []
+        super().__init__(robots, n_obs, observation_scale(robots, self.path_features), weights)
         self._target_hist: list[np.ndarray] = []
-        self._steps = 0
-        self._max_steps = 0
 
     # --- gymnasium API ---------------------------------------------------------------------
 
@@ -151,53 +137,22 @@ class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
         super().reset(seed=seed)
         scene_seed = training_scene_seed(self.np_random, options)
         scene = generate_scene(self.family, scene_seed, self.robots)
-        self.scene = scene
-        self.world = World(scene)
+        world = self._start(scene, round(episode_seconds(scene) / CONTROL_DT_S))
         self._target_id = next(o.id for o in scene.objects if o.kind == self.target_kind)
-        self._robot_names = {f"robot:{r}" for r in self.world.robot_ids}
-        self._max_wheel = np.array(
-            [scene.robot_params(r).max_wheel_speed_mps for r in scene.robots]
-        )[:, None]
-        self._max_steps = round(episode_seconds(scene) / CONTROL_DT_S)
-        self._steps = 0
-        self._robot_hist = [self.world.robot_poses()]
-        self._target_hist = [self.world.object_poses()[self._target_id]]
+        self._target_hist = [world.object_poses()[self._target_id]]
         return self._observation(), {"scene_seed": scene_seed}
 
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        world = self._require_world()
-        a = np.clip(np.asarray(action, dtype=float).reshape(self.robots, 2), -1.0, 1.0)
-        world.set_wheel_speeds(a * self._max_wheel)
-        world.step(SUBSTEPS)
-        self._steps += 1
-        self._robot_hist.append(world.robot_poses())
-        self._target_hist.append(world.object_poses()[self._target_id])
-        terms = self._reward()
-        truncated = self._steps >= self._max_steps
-        info: dict[str, Any] = {
-            "mean_error_m": terms.mean_error_m,
-            "all_within": terms.all_within,
-            "contact_fraction": terms.contact_fraction,
-        }
-        if truncated:
-            verdict = self.judge()
-            info["is_success"] = verdict.success
-            info["verdict"] = verdict.reason
-        return self._observation(), terms.reward, False, truncated, info
+    def _record(self) -> None:
+        self._target_hist.append(self._require_world().object_poses()[self._target_id])
 
     # --- recording and judging -------------------------------------------------------------
 
-    def rollout(self) -> Rollout:
-        """The episode so far, sampled at the control rate, in the success checks' format."""
-        world = self._require_world()
-        return Rollout(
-            dt_s=CONTROL_DT_S,
-            robot_ids=tuple(world.robot_ids),
-            robot_poses=np.stack(self._robot_hist),
-            object_ids=(self._target_id,),
-            object_poses=np.stack(self._target_hist)[:, None, :],
-            object_kinds=(self.target_kind,),
-        )
+    def _recorded_objects(self) -> dict[str, Any]:
+        return {
+            "object_ids": (self._target_id,),
+            "object_poses": np.stack(self._target_hist)[:, None, :],
+            "object_kinds": (self.target_kind,),
+        }
 
     def judge(self) -> Verdict:
         """The shared success check on the episode so far (ring radius / line spacing)."""
@@ -206,17 +161,7 @@ class BehaviourEnv(gym.Env[np.ndarray, np.ndarray]):
             return family.judge(self.rollout(), radius_m=RING_RADIUS_M)
         return family.judge(self.rollout(), spacing_m=LINE_SPACING_M)
 
-    @property
-    def max_steps(self) -> int:
-        """Control steps in the current episode."""
-        return self._max_steps
-
     # --- internals -------------------------------------------------------------------------
-
-    def _require_world(self) -> World:
-        if self.world is None:
-            raise RuntimeError("call reset() before step()")
-        return self.world
 
     def _target_visible(self) -> bool:
         return self._require_world().object_visible()[self._target_id]

@@ -1,6 +1,6 @@
 """A gymnasium env over the simulator for the naive-SAC baseline of colour sorting.
 
-As :class:`~lfdc.runtime.baseline.env.BehaviourEnv`: one centralised agent drives every
+As every baseline env (:mod:`~lfdc.runtime.baseline.centralised`): one agent drives every
 robot, the action is the (left, right) wheel speeds of all N robots in [-1, 1], control
 runs at 10 Hz, each episode is a fresh random scene of the family (four objects, four zones
 of their colours), and the shared success check judges it exactly as it judges the
@@ -19,18 +19,15 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from lfdc.errors import LfdcError
-from lfdc.runtime.baseline.env import CONTROL_DT_S, SUBSTEPS
+from lfdc.runtime.baseline.centralised import CONTROL_DT_S, CentralisedEnv
 from lfdc.runtime.baseline.rewards import RewardTerms, RewardWeights, sorting_reward
 from lfdc.sim.families import FAMILIES
 from lfdc.sim.families.colour_sorting import ColourSorting
 from lfdc.sim.generate import generate_scene, training_scene_seed
-from lfdc.sim.scene import Scene
-from lfdc.sim.success import Rollout, Verdict
-from lfdc.sim.world import World
+from lfdc.sim.success import Verdict
 
 FAMILY = "colour_sorting"
 OBJECTS = 4  # the family's scenes: four objects, four zones
@@ -47,31 +44,20 @@ def sorting_observation_scale(robots: int) -> np.ndarray:
     return np.array(robot * robots + obj * OBJECTS, dtype=np.float32)
 
 
-class SortingEnv(gym.Env[np.ndarray, np.ndarray]):
+class SortingEnv(CentralisedEnv):
     """Centralised control of N robots pushing four objects into the zones of their colours.
 
     ``reset(options={"scene_seed": k})`` plays scene ``k``; without it the scene seed is drawn
     from the env's generator inside the training range.
     """
 
-    metadata = {"render_modes": []}  # noqa: RUF012 (gymnasium's convention)
-    path_features = 0  # the behaviour env's leader path: none here
-
     def __init__(self, robots: int, *, weights: RewardWeights | None = None) -> None:
         if not 1 <= robots <= 4:
             raise LfdcError(f"the colour-sorting baseline needs 1..4 robots, got {robots}")
         self.family = FAMILY
-        self.robots = robots
-        self.weights = weights or RewardWeights()
-        self.scale = sorting_observation_scale(robots)
         n_obs = (ROBOT_FEATURES + 2 * OBJECTS) * robots + OBJECT_FEATURES * OBJECTS
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (2 * robots,), np.float32)
-        self.world: World | None = None
-        self.scene: Scene | None = None
-        self._robot_hist: list[np.ndarray] = []
+        super().__init__(robots, n_obs, sorting_observation_scale(robots), weights)
         self._object_hist: list[np.ndarray] = []
-        self._steps = 0
         self._max_steps = round(EPISODE_S / CONTROL_DT_S)
 
     # --- gymnasium API ---------------------------------------------------------------------
@@ -85,8 +71,7 @@ class SortingEnv(gym.Env[np.ndarray, np.ndarray]):
         objects = [o for o in scene.objects if o.kind == "object"]
         if len(objects) != OBJECTS:
             raise LfdcError(f"scene {scene_seed}: {len(objects)} objects, the baseline wants 4")
-        self.scene = scene
-        self.world = World(scene)
+        self._start(scene, round(EPISODE_S / CONTROL_DT_S))
         self._object_ids = tuple(o.id for o in objects)
         self._colours = tuple(str(o.colour) for o in objects)
         zone_of = {z.colour: z for z in scene.zones}
@@ -97,68 +82,31 @@ class SortingEnv(gym.Env[np.ndarray, np.ndarray]):
         self._zone_half = np.array(
             [[zone_of[c].width_m / 2, zone_of[c].height_m / 2] for c in self._colours]
         )
-        self._robot_names = {f"robot:{r}" for r in self.world.robot_ids}
-        self._max_wheel = np.array(
-            [scene.robot_params(r).max_wheel_speed_mps for r in scene.robots]
-        )[:, None]
-        self._steps = 0
-        self._robot_hist = [self.world.robot_poses()]
         self._object_hist = [self._object_poses()]
         return self._observation(), {"scene_seed": scene_seed}
 
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        world = self._require_world()
-        a = np.clip(np.asarray(action, dtype=float).reshape(self.robots, 2), -1.0, 1.0)
-        world.set_wheel_speeds(a * self._max_wheel)
-        world.step(SUBSTEPS)
-        self._steps += 1
-        self._robot_hist.append(world.robot_poses())
+    def _record(self) -> None:
         self._object_hist.append(self._object_poses())
-        terms = self._reward()
-        terminated = terms.all_within  # every object sorted: the task is done
-        truncated = not terminated and self._steps >= self._max_steps
-        info: dict[str, Any] = {
-            "mean_error_m": terms.mean_error_m,
-            "all_within": terms.all_within,
-            "contact_fraction": terms.contact_fraction,
-        }
-        if terminated or truncated:
-            verdict = self.judge()
-            info["is_success"] = verdict.success
-            info["verdict"] = verdict.reason
-        return self._observation(), terms.reward, terminated, truncated, info
+
+    def _done(self, terms: RewardTerms) -> bool:
+        return terms.all_within  # every object sorted: the task is done
 
     # --- recording and judging -------------------------------------------------------------
 
-    def rollout(self) -> Rollout:
-        """The episode so far, sampled at the control rate, in the success checks' format."""
-        world = self._require_world()
-        return Rollout(
-            dt_s=CONTROL_DT_S,
-            robot_ids=tuple(world.robot_ids),
-            robot_poses=np.stack(self._robot_hist),
-            object_ids=self._object_ids,
-            object_poses=np.stack(self._object_hist),
-            object_kinds=("object",) * OBJECTS,
-            object_colours=self._colours,
-            zones=self._zones,
-        )
+    def _recorded_objects(self) -> dict[str, Any]:
+        return {
+            "object_ids": self._object_ids,
+            "object_poses": np.stack(self._object_hist),
+            "object_kinds": ("object",) * OBJECTS,
+            "object_colours": self._colours,
+            "zones": self._zones,
+        }
 
     def judge(self) -> Verdict:
         """The family's own success check on the episode so far."""
         return FAMILIES.get(FAMILY).judge(self.rollout())
 
-    @property
-    def max_steps(self) -> int:
-        """Control steps in an episode, at most."""
-        return self._max_steps
-
     # --- internals -------------------------------------------------------------------------
-
-    def _require_world(self) -> World:
-        if self.world is None:
-            raise RuntimeError("call reset() before step()")
-        return self.world
 
     def _object_poses(self) -> np.ndarray:
         poses = self._require_world().object_poses()
