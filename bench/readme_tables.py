@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -155,7 +156,29 @@ def _vision(d: dict[str, Any]) -> str:
         f"{len(cases)} cases: robot RMS up to {max(c['robot_pos_rms_mm'] for c in cases.values()):.2f} mm, "
         f"{min(fps):.0f}-{max(fps):.0f} frames/s (median of runs); worst case `{worst}`: "
         f"{_pct(per_robot)} of robot-frames tracked, {_pct(all_robots)} of frames with every "
-        "robot tracked"
+        "robot tracked" + _compile_vs_bare(d.get("compile_vs_bare_pass"))
+    )
+
+
+def _compile_vs_bare(v: dict[str, Any] | None) -> str:
+    if not v:
+        return ""
+    return (
+        f"; `lfdc compile` of a {v['frames']}-frame demo, process start to task file: median "
+        f"{statistics.median(v['compile_end_to_end_s']):.2f} s, "
+        f"{v['compile_over_bare_process_median']:.2f}x one bare OpenCV pass as a process "
+        f"(decode and whole-frame ArUco, {statistics.median(v['bare_pass_process_s']):.2f} s; "
+        "target 1x)"
+    )
+
+
+def _suite_time(d: dict[str, Any]) -> str:
+    then, same, today = d["then"], d["same_tests_today"], d["whole_suite_today"]
+    return (
+        f"the suite at `{then['commit'][:7]}` ({then['tests']} tests) {then['pytest_s']:.0f} s "
+        f"in pytest; the same tests today {same['pytest_s']:.0f} s "
+        f"({d['same_tests_ratio']:.2f}x, target {d['target_ratio']}x); today's whole suite "
+        f"({today['tests']} tests) {today['pytest_s']:.0f} s, back to back"
     )
 
 
@@ -314,6 +337,7 @@ SUMMARIES: tuple[tuple[str, str, Callable[[dict[str, Any]], str]], ...] = (
     ("colour sorting, no training (`bench_sorting`)", "sorting.json", _sorting),
     ("learned contact skills, every reward (`bench_learn`)", "learn.json", _learn),
     ("Ray cluster against the process pool (`bench_ray`)", "ray.json", _ray),
+    ("test suite then and now (`bench_suite_time`)", "suite_time.json", _suite_time),
 )
 
 
