@@ -32,6 +32,7 @@ from lfdc.sim.success import Verdict
 FAMILY = "colour_sorting"
 OBJECTS = 4  # the family's scenes: four objects, four zones
 EPISODE_S = ColourSorting.max_time_s  # the demonstrator's limit; the method's trials take ~60 s
+EPISODE_STEPS = round(EPISODE_S / CONTROL_DT_S)
 ROBOT_FEATURES = 6  # x, y, cos, sin, forward speed, yaw rate
 OBJECT_FEATURES = 5  # x, y, zone dx, zone dy, in its zone
 
@@ -58,7 +59,7 @@ class SortingEnv(CentralisedEnv):
         n_obs = (ROBOT_FEATURES + 2 * OBJECTS) * robots + OBJECT_FEATURES * OBJECTS
         super().__init__(robots, n_obs, sorting_observation_scale(robots), weights)
         self._object_hist: list[np.ndarray] = []
-        self._max_steps = round(EPISODE_S / CONTROL_DT_S)
+        self._max_steps = EPISODE_STEPS
 
     # --- gymnasium API ---------------------------------------------------------------------
 
@@ -71,7 +72,7 @@ class SortingEnv(CentralisedEnv):
         objects = [o for o in scene.objects if o.kind == "object"]
         if len(objects) != OBJECTS:
             raise LfdcError(f"scene {scene_seed}: {len(objects)} objects, the baseline wants 4")
-        self._start(scene, round(EPISODE_S / CONTROL_DT_S))
+        self._start(scene, EPISODE_STEPS)
         self._object_ids = tuple(o.id for o in objects)
         self._colours = tuple(str(o.colour) for o in objects)
         zone_of = {z.colour: z for z in scene.zones}
@@ -152,4 +153,4 @@ class SortingEnv(CentralisedEnv):
         return np.concatenate([robot_feat.ravel(), object_feat.ravel()]).astype(np.float32)
 
 
-__all__ = ["EPISODE_S", "FAMILY", "SortingEnv", "sorting_observation_scale"]
+__all__ = ["EPISODE_S", "EPISODE_STEPS", "FAMILY", "SortingEnv", "sorting_observation_scale"]
