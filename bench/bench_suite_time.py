@@ -58,7 +58,7 @@ def _test_names(commit: str) -> set[str]:
         ["git", "-C", str(ROOT), "grep", "-h", "-o", r"def test_[A-Za-z0-9_]*", commit, "--",
          "tests"], capture_output=True, text=True, check=True,
     ).stdout  # fmt: skip
-    return {line.removeprefix("def ") for line in out.split()} - {"def"}
+    return {word for word in out.split() if word.startswith("test_")}
 
 
 def _node_ids_named(names: set[str]) -> list[str]:

@@ -114,6 +114,15 @@ class PaperConfig:
             "learn": {**self.learn.to_json(), "seed": LEARN_SEED},
         }
 
+    @property
+    def skills_dir(self) -> Path:
+        """The store the run's contact skills are learned into."""
+        return self.out / "skills"
+
+    def training_seeds(self, part: str) -> tuple[int, ...]:
+        """The seeds a contact row's ``part`` is learned with: the baseline's, else one."""
+        return self.baseline_seeds if part == "baseline" else (LEARN_SEED,)
+
     def parts(self, made: dict[str, Any]) -> PartStore:
         """The run's finished parts; new ones are tagged with ``made``."""
         return PartStore(self.out / PARTS_DIR, self.settings(), made, self.resume)
@@ -146,9 +155,9 @@ def planned_parts(cfg: PaperConfig) -> list[PlannedPart]:
     for row in TABLE_I:
         if row.needs == "learn":
             for part in REWARD_OF_PART:
-                seeds = cfg.baseline_seeds if part == "baseline" else (LEARN_SEED,)
                 planned += [
-                    PlannedPart(training_part(row, part, s), cfg.learn.budget_s) for s in seeds
+                    PlannedPart(training_part(row, part, s), cfg.learn.budget_s)
+                    for s in cfg.training_seeds(part)
                 ]
         else:  # colour sorting learns its one-robot push inside its method part
             learns = row.needs == "transport_skill"
@@ -231,9 +240,9 @@ def _contact_parts(
     demos = record_extra_demos(row.family, cfg.learn.demos, cfg.out / "demos" / row.family)
     evaluate_task = _evaluator(row, seed, cfg)
     parts = {}
-    skills = cfg.out / "skills"
+    skills = cfg.skills_dir
     for part, reward in REWARD_OF_PART.items():
-        seeds = cfg.baseline_seeds if part == "baseline" else (LEARN_SEED,)
+        seeds = cfg.training_seeds(part)
         learn = partial(learn_part, task_file, reward, demos, skills, cfg.learn)
         runs = [
             parts_kept.run(training_part(row, part, s), partial(learn, s, evaluate_task), log)
@@ -268,7 +277,7 @@ def _sorting(
     from lfdc.bench_paper.learning import learn_part, record_extra_demos
     from lfdc.dsl.taskfile import load_task
 
-    skills = cfg.out / "skills"
+    skills = cfg.skills_dir
     registry = registry_for(skills) if skills.is_dir() else None
     task_file, video = _compile_demo(row.family, cfg, folder, registry)
     task = load_task(task_file).task
@@ -393,7 +402,7 @@ def run_paper(cfg: PaperConfig, log: Callable[[str], None] = print) -> dict[str,
         if first["method"].get("status") != "ran":
             continue
         if "learned" in first["method"]:  # the method's own copy, with the skill it learned
-            registry = registry_for(cfg.out / "skills")
+            registry = registry_for(cfg.skills_dir)
             replayed = task_file.with_name(first["method"]["task_file"])
         path = cfg.out / "videos" / f"{family}.mp4"
         replay = record_replay(replayed, first["eval_seed"], first["robots"], path, registry)

@@ -67,7 +67,7 @@ def run_status(cfg: PaperConfig) -> RunStatus:
     for planned in planned_parts(cfg):
         kept = store.get(planned.name)
         parts.append(PartState(planned, kept["resumed_from"] if kept is not None else None))
-    return RunStatus(parts, _checkpoints(cfg.out / "skills"), cfg.workers)
+    return RunStatus(parts, _checkpoints(cfg.skills_dir), cfg.workers)
 
 
 def _checkpoints(skills: Path) -> list[LearningCheckpoint]:

@@ -2,9 +2,10 @@
 
 Training is SB3's SAC with the paper's MLP (two layers of 64) on the family's env
 (:func:`make_env`: the behaviour tasks' or colour sorting's), one gradient step per
-``train_freq`` env steps (the gradient step, ~6-7 ms on this CPU, bounds the speed). A model is one SB3 ``.zip`` with an lfdc manifest beside the weights
-(family, robots, the budget in steps and wall time, hyper-parameters, versions, spaces and
-the weights' hash), checked again on load.
+``train_freq`` env steps (the gradient step, ~6-7 ms on this CPU, bounds the speed). A
+model is one SB3 ``.zip`` with an lfdc manifest beside the weights (family, robots, the
+budget in steps and wall time, hyper-parameters, versions, spaces and the weights' hash),
+checked again on load.
 
 Evaluation runs ``trials`` episodes of the deterministic policy on scenes ``seed + i``
 (never a training scene, see :data:`~lfdc.runtime.baseline.env.TRAIN_SEED_BASE`) and judges

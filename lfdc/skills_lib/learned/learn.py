@@ -143,13 +143,14 @@ def _vec_env(
     )
 
 
-def _close_interrupted(env: VecEnv) -> None:
-    """Close ``env`` after a Ctrl-C: its step processes are stopped, not asked to close.
+def _close_without_waiting(env: VecEnv) -> None:
+    """Close ``env`` after learning stopped on an exception: its step processes are
+    stopped, not asked to close.
 
     SB3's ``SubprocVecEnv.close`` first reads every pending step result when a step was
-    under way, but one interrupted between two reads has taken some of them already, and
-    it then waits forever for a result that will never come (its processes wait for
-    their next command).
+    under way, but one interrupted between two reads (Ctrl-C) has taken some of them
+    already, and it then waits forever for a result that will never come (its processes
+    wait for their next command).
     """
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
@@ -317,7 +318,6 @@ def train(
     screened, select_seeds = _selection_scenes(spec, config)
     pool = screened.train_hard if screened is not None else ()
     env = _vec_env(spec, config, scorer_dir, pool)
-    interrupted = False
     try:
         state = None
         if has_checkpoint(run_dir):
@@ -336,7 +336,6 @@ def train(
                     reset_num_timesteps=state is None,
                 )
             except KeyboardInterrupt:
-                interrupted = True
                 save_checkpoint(run_dir, model, budget.state(model.num_timesteps))
                 raise LearningInterrupted(
                     f"interrupted after {model.num_timesteps} env steps; the checkpoint is in "
@@ -345,11 +344,10 @@ def train(
         save_checkpoint(run_dir, model, budget.state(model.num_timesteps))
         best.offer(model, model.num_timesteps)
         best.restore(model)
-    finally:
-        if interrupted:
-            _close_interrupted(env)
-        else:
-            env.close()
+    except BaseException:  # Ctrl-C or a failure, maybe mid-step: SB3's close could wait
+        _close_without_waiting(env)
+        raise
+    env.close()
     result = _finish(model, spec, config, budget, run_dir, sources, demo, state)
     result.selected_at_steps = best.env_steps
     result.screened = screened
